@@ -17,6 +17,16 @@ Definitions (SI):
   ``midair``: the run ended on an aircraft-aircraft collision. In a scenario with
   ``aircraft_collisions = false`` (independent runs overlaid, as the paper's runs A-C)
   the aircraft do not meet: no separation is reported (NaN, no NMAC).
+- ``max_track_distance_m``, ``rms_track_distance_m`` (distance from the desired track,
+  :func:`morphnav.results.metrics.track_distance`), ``off_track_s`` (time with a track
+  error at least ``off_track_threshold_m`` =
+  :data:`~morphnav.results.metrics.ON_TRACK_TOLERANCE`,
+  :func:`~morphnav.results.metrics.off_track_time`), ``surface_travel_rad`` and
+  ``throttle_travel`` (total variation of the controls,
+  :func:`~morphnav.results.metrics.control_travel`): measured per aircraft at the
+  recorded samples (the same functions as ``metrics.json``), the run's value the largest
+  over its aircraft (the aircraft that manoeuvred most); NaN without samples. A run that
+  ended early (a collision) is measured up to its end.
 - ``nmpc_steps``, ``nmpc_failures`` (solves that failed), ``nmpc_fallbacks`` (steps flown
   on the shifted plan or the safe fallback), ``nmpc_safe``, ``reanchors``: summed over
   the aircraft from the controllers' statistics (``scenario_data``).
@@ -29,10 +39,20 @@ from typing import Any
 
 import numpy as np
 
-from morphnav.results.metrics import safety_summary
+from morphnav.results.metrics import (
+    ON_TRACK_TOLERANCE,
+    control_travel,
+    off_track_time,
+    safety_summary,
+    track_distance,
+)
 from morphnav.simulation.record import NMAC_HORIZONTAL, NMAC_VERTICAL, RunRecord
 
-__all__ = ["run_metrics", "NMAC_HORIZONTAL", "NMAC_VERTICAL"]
+__all__ = ["run_metrics", "NMAC_HORIZONTAL", "NMAC_VERTICAL", "TRACKING_KEYS"]
+
+#: The per-run tracking and control-effort keys (see the module text), SI units in names.
+TRACKING_KEYS = ("max_track_distance_m", "rms_track_distance_m", "off_track_s",
+                 "surface_travel_rad", "throttle_travel")
 
 
 def _controller_totals(record: RunRecord) -> dict[str, int]:
@@ -49,6 +69,27 @@ def _controller_totals(record: RunRecord) -> dict[str, int]:
     return out
 
 
+def _tracking(record: RunRecord) -> dict[str, float]:
+    """The :data:`TRACKING_KEYS` of the run: per aircraft, then the largest."""
+    cols = record.columns
+    t_all = np.asarray(cols.get("t", []), dtype=float)
+    ids = np.asarray(cols["aircraft"]) if "aircraft" in cols else np.zeros(t_all.size, int)
+    per: dict[str, list[float]] = {k: [] for k in TRACKING_KEYS}
+    for i in np.unique(ids):
+        rows = np.flatnonzero(ids == i)
+        rows = rows[np.argsort(t_all[rows], kind="stable")]
+        c = {k: np.asarray(v)[rows] for k, v in cols.items()}
+        nan = np.full(rows.size, np.nan)
+        cross, vert = c.get("cross_track", nan), c.get("vertical_track", nan)
+        vals = {**track_distance(cross, vert),
+                "off_track_s": off_track_time(t_all[rows], cross, vert, ON_TRACK_TOLERANCE),
+                **control_travel(c)}
+        for k in TRACKING_KEYS:
+            if vals[k] is not None:
+                per[k].append(float(vals[k]))
+    return {k: max(v) if v else math.nan for k, v in per.items()}
+
+
 def run_metrics(record: RunRecord) -> dict[str, Any]:
     """The campaign row of one run (see the module text for the definitions).
 
@@ -58,7 +99,8 @@ def run_metrics(record: RunRecord) -> dict[str, Any]:
         ``status``, ``event_kind``, ``event_time_s``, ``event_aircraft`` (-1: none),
         ``event_detail``, ``simulated_s``, ``wall_s``, ``n_aircraft``, the clearance and
         separation keys, ``collision``, ``nmac``, ``midair``, the controller totals and
-        ``fallback_samples`` (recorded samples flown on a fallback).
+        ``fallback_samples`` (recorded samples flown on a fallback) and the
+        :data:`TRACKING_KEYS`.
     """
     cols = record.columns
     safety = safety_summary(record)
@@ -104,5 +146,6 @@ def run_metrics(record: RunRecord) -> dict[str, Any]:
         "midair": midair,
         **_controller_totals(record),
         "fallback_samples": int(np.count_nonzero((fb != "") & (fb != "None"))),
+        **_tracking(record),
     }
     return row

@@ -37,7 +37,7 @@ from morphnav.campaign.store import UNFINISHED, RunStore, StoreError
 from morphnav.campaign.tree import scenario_to_data
 
 __all__ = ["summarize", "write_report", "notes", "draw_dimensions", "draw_columns",
-           "EVENTS", "FIGURES"]
+           "EVENTS", "FIGURES", "PLANNER_MEASURES"]
 
 #: Event name -> its meaning (see the module text).
 EVENTS = {
@@ -299,22 +299,48 @@ def _write_draws(store: RunStore, m: dict, cols: dict) -> str:
     return "draws.parquet"
 
 
+#: Per-run measures the planners block aggregates: row column -> (meaning, dimension).
+PLANNER_MEASURES = {
+    "min_separation_m": ("minimum 3-D separation to another aircraft", "length"),
+    "min_clearance_m": ("minimum clearance to an obstacle surface", "length"),
+    "max_track_distance_m": ("largest distance from the desired (nominal) track",
+                             "length"),
+    "rms_track_distance_m": ("RMS distance from the desired (nominal) track", "length"),
+    "off_track_s": ("time with a track error of at least the off-track threshold", "time"),
+    "surface_travel_rad": ("control effort: total variation of elevator + aileron + rudder",
+                           "angle"),
+    "throttle_travel": ("throttle travel: its total variation (fraction of its range)",
+                        None),
+}
+
+
 def _planners(camp, by_variant: dict, ind_m: dict, nb: int, rng) -> dict[str, Any]:
-    """The planners of ``camp.spec.planners`` side by side, on the same encounters: their
-    event counts and rates with exact 95 % intervals, minimum separation and clearance
-    distributions, and (with ``compare_unmitigated``) risk ratios against avoidance off."""
+    """The planners of ``camp.spec.planners`` side by side, on the same encounters (the
+    runs every planner finished): their event counts and rates with exact 95 % intervals,
+    the distributions of :data:`PLANNER_MEASURES` (each read from the run rows, measured
+    by :func:`morphnav.campaign.metrics.run_metrics`), and (with ``compare_unmitigated``)
+    risk ratios against avoidance off on the same encounters."""
+    from morphnav.results.metrics import ON_TRACK_TOLERANCE
+
     variant = {"morphing": "mitigated", "apf": "apf"}
     u = by_variant.get("unmitigated")
+    common = None
+    for p in camp.spec.planners:
+        r = by_variant[variant[p]]["run"].astype(int)
+        common = r if common is None else np.intersect1d(common, r)
     out: dict[str, Any] = {}
     for p in camp.spec.planners:
-        c = by_variant[variant[p]]
-        ind = ind_m if p == "morphing" else _indicators(c)
-        entry = {"finished": int(c["run"].size),
-                 "events": {k: rate_summary(ind[k]) for k in ("collision", "nmac", "any")},
-                 "min_separation_m": distribution_summary(_f(c["min_separation_m"]),
-                                                          n_boot=nb, rng=rng),
-                 "min_clearance_m": distribution_summary(_f(c["min_clearance_m"]),
-                                                         n_boot=nb, rng=rng)}
+        full = by_variant[variant[p]]
+        ind_full = ind_m if p == "morphing" else _indicators(full)
+        sel = np.isin(full["run"].astype(int), common)
+        c = {k: a[sel] for k, a in full.items()}
+        ind = {k: v[sel] for k, v in ind_full.items()}
+        entry: dict[str, Any] = {
+            "finished": int(full["run"].size), "runs_compared": int(sel.sum()),
+            "events": {k: rate_summary(ind[k]) for k in ("collision", "nmac", "any")},
+            "off_track_threshold_m": ON_TRACK_TOLERANCE}
+        for key in PLANNER_MEASURES:
+            entry[key] = distribution_summary(_f(c[key]), n_boot=nb, rng=rng)
         if camp.spec.compare_unmitigated and u is not None and u["run"].size:
             ind_u = _indicators(u)
             both = np.intersect1d(c["run"].astype(int), u["run"].astype(int))
@@ -515,12 +541,65 @@ def _html(summary: dict, figures: dict[str, str], root: Path, u) -> str:
                  "clearance": length(w["min_clearance_m"]),
                  "separation": length(w["min_separation_m"]),
                  "command": w.get("command", "")} for w in lst]})
+    planners = _planner_tables(summary, u, num) if summary.get("planners") else None
     return render_page(
         "campaign_summary.html", s=summary, notes=notes(summary), events=events,
         hidden=hidden, enc_cols=enc_cols, encounters=encounters, dists=dists, rr=rr,
         images=images, worst=worst, units=u, length_unit=u.unit("length"),
+        planners=planners,
         statuses=sorted(summary["status_counts"].items()),
         totals=list(summary["totals"].items()))
+
+
+#: Quantiles shown per planner measure: the low tail for the safety margins, the high
+#: tail for deviation and effort.
+_LOW_TAIL = ("min", "p5", "p50")
+_HIGH_TAIL = ("p50", "p95", "max")
+
+
+def _planner_tables(summary: dict, u, num) -> dict[str, Any]:
+    """The planners block of the page: events (counts, exact intervals, risk ratios) and
+    the per-run measures (quantiles), one row per planner, in the units ``u``."""
+    applies = summary["applies"]
+    blocks = summary["planners"]
+    ev_cols = [k for k in ("collision", "nmac", "any") if applies.get(k, True)]
+    threshold = next(iter(blocks.values())).get("off_track_threshold_m")
+    measures = []
+    for key, (meaning, dim) in PLANNER_MEASURES.items():
+        if not applies.get(key, True):
+            continue
+        qs = _LOW_TAIL if key.startswith("min_") else _HIGH_TAIL
+        unit = u.unit(dim) if dim else "fraction"
+        measures.append({"key": key, "meaning": meaning, "unit": unit,
+                         "quantiles": " / ".join("median" if q == "p50" else q for q in qs),
+                         "qs": qs, "dim": dim})
+    rows = []
+    for name, b in blocks.items():
+        row = {"name": name, "runs": b.get("runs_compared", b["finished"]), "events": [],
+               "rr": [], "measures": []}
+        for k in ev_cols:
+            r = b["events"][k]
+            row["events"].append(f"{r['count']} ({num(r.get('lower_95'))} – "
+                                 f"{num(r.get('upper_95'))})")
+            rr = b.get("risk_ratio", {}).get(k)
+            if rr is not None:
+                row["rr"].append("–" if rr["ratio"] is None else
+                                 f"{num(rr['ratio'])} ({num(rr['lower_95'])} – "
+                                 f"{num(rr['upper_95'])})")
+        for m in measures:
+            d = b.get(m["key"]) or {}
+            vals = []
+            for q in m["qs"]:
+                v = d.get(q)
+                if v is not None and m["dim"]:
+                    v = float(u.convert(v, m["dim"]))
+                vals.append(num(v, "{:.4g}"))
+            row["measures"].append(" / ".join(vals) if d.get("n") else "–")
+        rows.append(row)
+    has_rr = any(r["rr"] for r in rows)
+    return {"ev_cols": ev_cols, "measures": measures, "rows": rows, "has_rr": has_rr,
+            "threshold": None if threshold is None else
+            f"{float(u.convert(threshold, 'length')):.3g} {u.unit('length')}"}
 
 
 def _write_worst(root: Path, store: RunStore, camp, summary: dict) -> None:

@@ -60,7 +60,10 @@ SCHEMA = pa.schema([
     ("min_vertical_m", pa.float64()), ("nmac", pa.bool_()), ("midair", pa.bool_()),
     ("nmpc_steps", pa.int64()), ("nmpc_failures", pa.int64()), ("nmpc_safe", pa.int64()),
     ("nmpc_fallbacks", pa.int64()), ("reanchors", pa.int64()),
-    ("fallback_samples", pa.int64()), ("draws_json", pa.string()),
+    ("fallback_samples", pa.int64()), ("max_track_distance_m", pa.float64()),
+    ("rms_track_distance_m", pa.float64()), ("off_track_s", pa.float64()),
+    ("surface_travel_rad", pa.float64()), ("throttle_travel", pa.float64()),
+    ("draws_json", pa.string()),
     ("airframe_scales_json", pa.string()), ("airframe_scales_applied", pa.bool_()),
     ("worker", pa.string()),
 ])

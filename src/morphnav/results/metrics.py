@@ -27,6 +27,20 @@ back on track
     non-finite error), i.e. the time from which the aircraft stays within the tolerance in
     both planes for the rest of the run. The first sample's time when it never left;
     None when it is off track at the last sample.
+track distance
+    ``hypot(cross_track, vertical_track)`` (m), the distance from the active desired track
+    (the nominal track of a CPA encounter) at each recorded sample; its maximum and its
+    root mean square over the finite samples (samples are equally spaced, ``record_step``).
+time off track
+    With the same tolerance: the time (s) spent off track, ``sum (t[k+1] - t[k])`` over
+    the samples ``k`` (but the last) with ``|cross_track| >= tol`` or ``|vertical_track|
+    >= tol`` (or a non-finite error), i.e. each sample's state held until the next.
+control travel
+    The total variation ``sum |u[k+1] - u[k]|`` of each control over the recorded samples:
+    ``surface_travel_rad`` the sum over elevator, aileron and rudder (rad),
+    ``throttle_travel`` the throttle's (fraction of its range). The NMPC holds its controls
+    over each step (``nmpc_step``), so with ``record_step = nmpc_step`` (the default) it is
+    the total variation of the commands; a coarser ``record_step`` undercounts.
 saturation
     A sample is saturated when a surface deflection is within 1 % of its limit
     (``|delta| >= 0.99 delta_max``) or the throttle is within 1 % of its range from a bound.
@@ -48,7 +62,8 @@ from morphnav.simulation.record import NMAC_HORIZONTAL, NMAC_VERTICAL, RunRecord
 
 __all__ = [
     "positions_neh", "clearance_series", "min_clearance", "min_separation",
-    "track_deviation", "back_on_track_time", "saturation", "nmpc_timing",
+    "track_deviation", "back_on_track_time", "track_distance", "off_track_time",
+    "control_travel", "saturation", "nmpc_timing",
     "fallback_counts", "compute_metrics", "write_metrics", "jsonable", "safety_summary",
     "run_outcomes", "OUTCOMES",
     "ON_TRACK_TOLERANCE", "SATURATION_TOLERANCE", "SURFACES",
@@ -319,6 +334,83 @@ def back_on_track_time(t, cross_track, vertical_track,
     return None if last == t.size - 1 else float(t[last + 1])
 
 
+def track_distance(cross_track, vertical_track) -> dict[str, float | None]:
+    """Maximum and RMS distance from the desired track, m (see the module text).
+
+    Parameters
+    ----------
+    cross_track, vertical_track : array_like, shape (n,)
+        Signed horizontal and vertical track errors at the recorded samples, m.
+
+    Returns
+    -------
+    dict
+        ``max_track_distance_m`` and ``rms_track_distance_m`` of ``hypot(cross_track,
+        vertical_track)`` over the finite samples (None without any).
+    """
+    d = np.hypot(np.asarray(cross_track, dtype=float), np.asarray(vertical_track, dtype=float))
+    d = d[np.isfinite(d)]
+    if d.size == 0:
+        return {"max_track_distance_m": None, "rms_track_distance_m": None}
+    return {"max_track_distance_m": float(d.max()),
+            "rms_track_distance_m": float(np.sqrt(np.mean(d * d)))}
+
+
+def off_track_time(t, cross_track, vertical_track,
+                   tolerance: float = ON_TRACK_TOLERANCE) -> float | None:
+    """Time (s) with either track error at least ``tolerance`` (m), see the module text.
+
+    Parameters
+    ----------
+    t : array_like, shape (n,)
+        Sample times, s (increasing).
+    cross_track, vertical_track : array_like, shape (n,)
+        Track errors, m.
+    tolerance : float
+        m (the tolerance of :func:`back_on_track_time`).
+
+    Returns
+    -------
+    float or None
+        ``sum (t[k+1] - t[k])`` over the samples ``k < n - 1`` off track
+        (``|error| >= tolerance`` in either plane, or non-finite); None without samples.
+    """
+    t = np.asarray(t, dtype=float).reshape(-1)
+    if t.size == 0:
+        return None
+    c = np.abs(np.asarray(cross_track, dtype=float))
+    v = np.abs(np.asarray(vertical_track, dtype=float))
+    off = ~((c < tolerance) & (v < tolerance))  # NaN counts as off
+    return float(np.sum(np.diff(t) * off[:-1]))
+
+
+def control_travel(controls: Mapping[str, np.ndarray]) -> dict[str, float | None]:
+    """Total variation of the controls over the recorded samples (see the module text).
+
+    Parameters
+    ----------
+    controls : mapping
+        ``elevator``, ``aileron``, ``rudder`` (rad) and ``throttle`` (fraction) arrays,
+        in time order.
+
+    Returns
+    -------
+    dict
+        ``surface_travel_rad``: ``sum |diff|`` of the three surfaces together, rad (None
+        when one is missing); ``throttle_travel``: the throttle's, fraction (None when
+        missing). Non-finite steps are left out.
+    """
+    def tv(name):
+        if name not in controls:
+            return None
+        du = np.abs(np.diff(np.asarray(controls[name], dtype=float)))
+        return float(du[np.isfinite(du)].sum())
+
+    surf = [tv(n) for n in SURFACES]
+    return {"surface_travel_rad": None if None in surf else float(sum(surf)),
+            "throttle_travel": tv("throttle")}
+
+
 def _limit(limits, key: str) -> float | None:
     if limits is None:
         return None
@@ -546,7 +638,8 @@ def compute_metrics(record: RunRecord, *,
         ``aircraft``: per aircraft ``index``, ``name``, ``n_samples``, ``min_clearance_m``
         (over all obstacles), ``clearance`` (per obstacle, see :func:`min_clearance`),
         the keys of :func:`track_deviation`, ``back_on_track_s``,
-        ``on_track_tolerance_m``, the keys of :func:`saturation`, :func:`nmpc_timing`,
+        ``on_track_tolerance_m``, the keys of :func:`track_distance`, ``off_track_s``
+        (:func:`off_track_time`), the keys of :func:`control_travel`, the keys of :func:`saturation`, :func:`nmpc_timing`,
         ``nmpc_status_counts`` (status -> samples) and :func:`fallback_counts`;
         ``pairs``: per aircraft pair ``aircraft``, ``names`` and the pair keys of
         :func:`safety_summary`; run-wide ``min_clearance_m``, ``min_separation_m``,
@@ -584,6 +677,9 @@ def compute_metrics(record: RunRecord, *,
         entry.update(track_deviation(cross, vert))
         entry["back_on_track_s"] = back_on_track_time(t, cross, vert, on_track_tolerance)
         entry["on_track_tolerance_m"] = float(on_track_tolerance)
+        entry.update(track_distance(cross, vert))
+        entry["off_track_s"] = off_track_time(t, cross, vert, on_track_tolerance)
+        entry.update(control_travel(c))
         entry.update(saturation(c, _aircraft_limits(record, i)))
         entry.update(nmpc_timing(c.get("nmpc_time", nan)))
         if "nmpc_status" in c:
