@@ -611,6 +611,21 @@ def campaign_report(directory: Annotated[Path, typer.Argument(help="campaign dir
     _campaign_call(cli_report, directory, units=_units(units))
 
 
+@app.command("safety-report")
+def safety_report(directories: Annotated[list[Path], typer.Argument(
+                      help="campaign directories (one per encounter set)")],
+                  out_file: Annotated[Path, typer.Option(
+                      "--out", help="the page to write; figures go to img/ beside it")
+                  ] = Path("docs/safety.md"),
+                  units: UnitsOpt = "si") -> None:
+    """The safety page (Markdown) from campaign outputs: per campaign and planner, counts,
+    rates, exact intervals, risk ratios, worst runs with re-run commands, figures."""
+    from morphnav.campaign.safety_report import write_safety_report
+
+    path = _campaign_call(write_safety_report, directories, out_file, units=_units(units))
+    out.print(f"safety report: {path}", highlight=False)
+
+
 @app.command()
 def demo(out_dir: Annotated[Path | None, _out_opt("demo")] = None) -> None:
     """Trim and mode report of the shipped airframes (written as JSON)."""

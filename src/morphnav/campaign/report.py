@@ -29,7 +29,7 @@ from typing import Any
 
 import numpy as np
 
-from morphnav.campaign.dispersions import dispersed_scenario
+from morphnav.campaign.dispersions import dispersed_data, dispersed_scenario
 from morphnav.campaign.seeds import statistics_rng
 from morphnav.campaign.spec import campaign_from_dict
 from morphnav.campaign.statistics import distribution_summary, rate_summary, risk_ratio
@@ -37,7 +37,7 @@ from morphnav.campaign.store import UNFINISHED, RunStore, StoreError
 from morphnav.campaign.tree import scenario_to_data
 
 __all__ = ["summarize", "write_report", "notes", "draw_dimensions", "draw_columns",
-           "EVENTS", "FIGURES", "PLANNER_MEASURES"]
+           "EVENTS", "FIGURES", "PLANNER_MEASURES", "report_with_rows"]
 
 #: Event name -> its meaning (see the module text).
 EVENTS = {
@@ -350,6 +350,8 @@ def _planners(camp, by_variant: dict, ind_m: dict, nb: int, rng) -> dict[str, An
             ju = np.array([pos_u[r] for r in both], dtype=int)
             entry["risk_ratio"] = {k: risk_ratio(ind[k][jc], ind_u[k][ju])
                                    for k in ("collision", "nmac", "any")} if both.size else {}
+        if p != "morphing":  # morphing's are the campaign's own (summary["worst"])
+            entry["worst"] = _worst(full, camp.spec.worst)
         out[p] = entry
     return out
 
@@ -603,25 +605,46 @@ def _planner_tables(summary: dict, u, num) -> dict[str, Any]:
 
 
 def _write_worst(root: Path, store: RunStore, camp, summary: dict) -> None:
+    """Each worst run as a scenario file: ``worst/run-NNNNN.toml`` (avoidance on, the
+    campaign's planner) and, per other planner of ``planners``,
+    ``worst/run-NNNNN-<planner>.toml`` (that planner on the same encounter)."""
     import tomli_w
 
-    runs = sorted({w["run"] for lst in summary["worst"].values() for w in lst})
-    for r in runs:
-        rel = f"worst/run-{r:05d}.toml"
-        try:
-            sc, info = dispersed_scenario(camp, r)
-        except ValueError:
-            continue
-        head = (f"# Run {r} of campaign {camp.name!r} (encounter {info['encounter_name']!r}),"
-                f"\n# rebuilt from {root}/campaign.json, the plant's airframe factors included"
-                f" (plant_airframe_scale).\n# Draws (SI): "
-                f"{json.dumps(_clean(info['draws']), sort_keys=True)}\n")
-        store.write_text(rel, head + tomli_w.dumps(scenario_to_data(sc)))
-    for lst in summary["worst"].values():
-        for w in lst:
-            rel = f"worst/run-{w['run']:05d}.toml"
-            w["scenario_file"] = rel
-            w["command"] = f"morphnav run {root / rel}"
+    from morphnav.campaign.runner import with_planner
+    from morphnav.simulation.scenario import scenario_from_dict
+
+    def write(lst_by_kind, planner):
+        runs = sorted({w["run"] for lst in lst_by_kind.values() for w in lst})
+        suffix = "" if planner is None else f"-{planner}"
+        written = set()
+        for r in runs:
+            rel = f"worst/run-{r:05d}{suffix}.toml"
+            try:
+                if planner is None:
+                    sc, info = dispersed_scenario(camp, r)
+                else:
+                    data, info = dispersed_data(camp, r)
+                    sc = scenario_from_dict(with_planner(data, planner), rel)
+            except ValueError:
+                continue
+            flown = "" if planner is None else f", flown by the {planner} planner"
+            head = (f"# Run {r} of campaign {camp.name!r} (encounter "
+                    f"{info['encounter_name']!r}{flown}),\n# rebuilt from {root}/campaign.json,"
+                    f" the plant's airframe factors included (plant_airframe_scale).\n"
+                    f"# Draws (SI): {json.dumps(_clean(info['draws']), sort_keys=True)}\n")
+            store.write_text(rel, head + tomli_w.dumps(scenario_to_data(sc)))
+            written.add(r)
+        for lst in lst_by_kind.values():
+            for w in lst:
+                if w["run"] in written:
+                    rel = f"worst/run-{w['run']:05d}{suffix}.toml"
+                    w["scenario_file"] = rel
+                    w["command"] = f"morphnav run {root / rel}"
+
+    write(summary["worst"], None)
+    for p, entry in (summary.get("planners") or {}).items():
+        if "worst" in entry:
+            write(entry["worst"], p)
 
 
 def notes(summary: dict) -> list[str]:
@@ -658,6 +681,22 @@ def write_report(root: str | Path, units: str | None = None) -> dict[str, Any]:
     StoreError
         When ``root`` is not a campaign directory.
     """
+    return report_with_rows(root, units)[0]
+
+
+def report_with_rows(root: str | Path, units: str | None = None
+                     ) -> tuple[dict[str, Any], Any, dict]:
+    """:func:`write_report`, returning also the campaign and its stored rows.
+
+    Returns
+    -------
+    summary : dict
+        As written to ``summary.json``.
+    campaign : Campaign
+    columns : dict
+        Per variant (``"mitigated"``, ``"unmitigated"``, ``"apf"``), the stored columns of
+        its finished runs (as :func:`summarize`).
+    """
     from morphnav.results.display import unit_system
 
     u = unit_system(units)
@@ -670,4 +709,4 @@ def write_report(root: str | Path, units: str | None = None) -> dict[str, Any]:
     figures = _figures(root, summary, by_variant, u, draws)
     store.write_text("summary.json", json.dumps(summary, indent=2, allow_nan=False) + "\n")
     store.write_text("summary.html", _html(summary, figures, root, u))
-    return summary
+    return summary, camp, by_variant

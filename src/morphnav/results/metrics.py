@@ -639,7 +639,8 @@ def compute_metrics(record: RunRecord, *,
         (over all obstacles), ``clearance`` (per obstacle, see :func:`min_clearance`),
         the keys of :func:`track_deviation`, ``back_on_track_s``,
         ``on_track_tolerance_m``, the keys of :func:`track_distance`, ``off_track_s``
-        (:func:`off_track_time`), the keys of :func:`control_travel`, the keys of :func:`saturation`, :func:`nmpc_timing`,
+        (:func:`off_track_time`), the keys of :func:`control_travel`, the keys of
+        :func:`saturation`, :func:`nmpc_timing`,
         ``nmpc_status_counts`` (status -> samples) and :func:`fallback_counts`;
         ``pairs``: per aircraft pair ``aircraft``, ``names`` and the pair keys of
         :func:`safety_summary`; run-wide ``min_clearance_m``, ``min_separation_m``,
