@@ -86,3 +86,24 @@ def test_against_a_closing_aircraft_the_apf_reacts_only_inside_its_influence_dis
     # stretched ahead of the closing aircraft, turns at once and passes outside it
     assert first[ApfPlanner] < 300.0 and miss[ApfPlanner] < 152.4
     assert first[MovingPointPlanner] > 1500.0 and miss[MovingPointPlanner] > 152.4
+
+
+def test_moving_obstacles_set_per_plan_are_avoided_with_the_fixed_ones():
+    # given a fixed sphere and an aircraft given as a moving obstacle
+    track = StraightTrack((0.0, 0.0, 150.0), 0.0, 0.0, math.radians(45), 0.01 / 0.3048,
+                          math.radians(8), 0.005 / 0.3048)
+    kw = dict(v_od=50.0, phi_max=math.radians(45), gamma_rmax=math.radians(8), dt=0.1,
+              horizon=40)
+    fixed, other = [OBSTACLES["sphere"]], OBSTACLES["aircraft"]
+    rows = ApfPlanner(fixed, track, **kw)
+    rows.set_moving([other])
+    packed = ApfPlanner(fixed + [other], track, **kw)
+    start, v0 = np.array([300.0, 0.0, 150.0]), np.array([50.0, 0.0, 0.0])
+    # then the plan is that of both packed together, and dropping the moving one
+    # leaves the fixed field alone
+    np.testing.assert_array_equal(rows.plan(start, v0).positions,
+                                  packed.plan(start, v0).positions)
+    rows.set_moving(())
+    np.testing.assert_array_equal(rows.plan(start, v0).positions,
+                                  ApfPlanner(fixed, track, **kw).plan(start, v0).positions)
+    assert rows.obstacles.n == 1

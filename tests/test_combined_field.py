@@ -239,3 +239,67 @@ def test_exactly_on_the_line_of_v_r_the_side_matches_the_loop_reference():
     np.testing.assert_allclose(r.direction, d, atol=1e-12)
     assert np.linalg.norm(r.direction) == pytest.approx(1.0)
     assert r.direction[2] != 0.0  # the circulation is active even exactly on the line
+
+
+def moving_aircraft(rng, n, near):
+    """``n`` moving obstacles around ``near`` (m): aircraft with varied field parameters,
+    every third one following a position function instead of a constant velocity."""
+    out = []
+    for k in range(n):
+        p = near + rng.uniform(-150, 150, 3)
+        v = rng.normal(0, 40, 3)
+        kw = dict(safety_lat=rng.uniform(1, 4), safety_lon=rng.uniform(1, 4),
+                  pct_lat=rng.uniform(), pct_gyro=rng.uniform(0, 0.4),
+                  ds_fraction=rng.uniform())
+        if k % 3 == 2:
+            kw["position_fn"] = lambda t, p=p, v=v: p + v * t + 0.5 * np.sin(t)
+        out.append(Obstacle.aircraft(p, v, rng.uniform(5, 30), **kw))
+    return out
+
+
+@pytest.mark.parametrize("n_fixed, n_moving", [(0, 1), (0, 4), (0, 9), (2, 1), (3, 1),
+                                               (4, 4), (40, 1), (40, 4)])
+def test_moving_rows_give_the_field_of_all_obstacles(n_fixed, n_moving):
+    # given fixed obstacles packed once (scalar path up to 4, NumPy path for 40) and
+    # moving ones given as rows that change at every plan
+    rng = np.random.default_rng(1000 + 10 * n_fixed + n_moving)
+    fixed = mixed_obstacles(rng, n_fixed)
+    ff = FastField(ObstacleSet(fixed), PHI, GMAX)
+    checked = 0
+    for _ in range(4):  # new moving rows each time, as each plan gives them
+        moving = moving_aircraft(rng, n_moving, rng.uniform(-100, 100, 3))
+        ff.set_moving(moving)
+        everything = ObstacleSet(fixed + moving)  # the general path: all packed afresh
+        times = rng.uniform(0, 3, 25)
+        steps = ff.steps(times)
+        for j, t in enumerate(times):
+            p = moving[j % n_moving].position_at(t) + rng.uniform(-60, 60, 3)
+            v = rng.normal(0, 40, 3)
+            if j % 8 == 0:
+                v[:2] = 0.0  # vertical velocity
+            C, sN, sE, sH, i = ff(steps[j], *map(float, p), *map(float, v))
+            r = field_at(everything, p, v, phi_max=PHI, gamma_max=GMAX, t=t)
+            ref_sum = r.costs @ r.directions  # sum_i cost_i a_i, not normalised
+            if r.cost > 1e-200:  # fast path floors exp at -600 (1e-261); field_at does not
+                assert C == pytest.approx(float(r.cost), rel=1e-9)
+                assert r.costs[i] == pytest.approx(C, rel=1e-9)
+                np.testing.assert_allclose([sN, sE, sH], ref_sum, rtol=1e-9,
+                                           atol=1e-9 * np.linalg.norm(ref_sum))
+                checked += 1
+            else:
+                assert C < 1e-200
+    assert checked > 50  # most points are inside some obstacle's field
+
+
+def test_moving_rows_are_replaced_not_added():
+    rng = np.random.default_rng(7)
+    fixed = mixed_obstacles(rng, 3)
+    ff = FastField(ObstacleSet(fixed), PHI, GMAX)
+    ff.set_moving(moving_aircraft(rng, 3, np.zeros(3)))
+    ff.set_moving(())
+    plain = FastField(ObstacleSet(fixed), PHI, GMAX)
+    assert ff.count == plain.count == 3
+    assert ff(ff.steps([1.0])[0], 10.0, 0.0, 0.0, 30.0, 0.0, 0.0) == \
+        plain(plain.steps([1.0])[0], 10.0, 0.0, 0.0, 30.0, 0.0, 0.0)
+    with pytest.raises(TypeError, match=r"moving\[0\]"):
+        ff.set_moving(["not an obstacle"])

@@ -195,3 +195,35 @@ def test_a_receding_plan_keeps_the_stuck_memory_of_the_point_it_continues_from()
         np.testing.assert_allclose(a.positions[0], b.positions[0], atol=1e-9)
         p, v, q, w = a.positions[0], a.velocities[0], b.positions[0], b.velocities[0]
     assert stuck > 0  # the stuck rule did take part
+
+
+@pytest.mark.parametrize("n_fixed", [0, 3, 12])
+def test_moving_obstacles_set_per_plan_plan_what_packing_them_all_plans(n_fixed):
+    # given a receding-horizon flight among fixed obstacles and two aircraft re-predicted
+    # at every plan (as the closed loop does), planned two ways: the aircraft as moving
+    # rows (set_moving) and everything packed afresh (set_obstacles)
+    rng = np.random.default_rng(20 + n_fixed)
+    fixed = [Obstacle.sphere(rng.uniform([150, -80, 70], [900, 80, 130]), 20.0, safety=1.4,
+                             pct_lat=rng.uniform()) for _ in range(n_fixed)]
+    rows = planner(fixed, level_track(), horizon=20, dt=0.1)
+    packed = planner(fixed, level_track(), horizon=20, dt=0.1)
+    p, v = np.array([0.0, 0.0, 100.0]), np.array([V_OD, 0.0, 0.0])
+    costs = []
+    for k in range(60):
+        t = 0.1 * k
+        others = [Obstacle.aircraft((700.0 - 40.0 * t, 5.0, 100.0), (-40.0, 0.0, 0.0), 10.0,
+                                    safety_lat=3.0 + 0.01 * k, safety_lon=3.0),
+                  Obstacle.aircraft((400.0, 300.0 - 45.0 * t, 110.0), (0.0, -45.0, 0.0), 8.0,
+                                    safety_lat=4.0, safety_lon=4.0, pct_lat=0.8)]
+        rows.set_moving(others)
+        packed.set_obstacles(fixed + others)
+        a = rows.plan(p, v, t0=t, commit=1)
+        b = packed.plan(p, v, t0=t, commit=1)
+        # then both plan the same points, and the planner reports all its obstacles
+        np.testing.assert_allclose(a.positions, b.positions, rtol=1e-9, atol=1e-9)
+        np.testing.assert_allclose(a.costs, b.costs, rtol=1e-9, atol=1e-12)
+        np.testing.assert_array_equal(a.stuck, b.stuck)
+        assert rows.obstacles.n == n_fixed + 2
+        costs.append(a.costs.max())
+        p, v = a.positions[0], a.velocities[0]
+    assert max(costs) > 0.2  # the aircraft were avoided, not far away

@@ -133,8 +133,15 @@ class ApfPlanner:
         self.set_obstacles(obstacles)
 
     def set_obstacles(self, obstacles: ObstacleSet | Sequence[Obstacle]) -> None:
-        """Replace the obstacles."""
-        self.obstacles = as_obstacle_set(obstacles)
+        """Replace the fixed obstacles (and drop the moving ones)."""
+        self._fixed = self.obstacles = as_obstacle_set(obstacles)
+
+    def set_moving(self, obstacles: Sequence[Obstacle]) -> None:
+        """Replace the moving obstacles (other aircraft, positions m, velocities m/s),
+        keeping the fixed ones: the field is that of ``fixed + moving``."""
+        moving = tuple(obstacles)
+        self.obstacles = (ObstacleSet(self._fixed.obstacles + moving) if moving
+                          else self._fixed)
 
     def reset(self) -> None:
         """Nothing to forget (the field has no memory)."""

@@ -27,8 +27,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .lateral import G, morph_kernel
-from .obstacles import Obstacle, ObstacleSet
+from .lateral import EPS_SPEED2, G, morph_kernel
+from .obstacles import Obstacle, ObstacleSet, field_row
 
 __all__ = ["FieldResult", "field_at", "as_obstacle_set"]
 
@@ -222,6 +222,131 @@ _Z_ONE = np.array(1.0)
 SCALAR_MAX = 4
 
 
+def _scalar_par(row: tuple[float, ...], k_lat: float, tan_gamma: float) -> tuple[float, ...]:
+    """The scalar path's parameters of one obstacle from its :func:`field_row`.
+
+    ``k_lat = 1 / (g tan(phi_max))`` (s^2/m) and ``tan_gamma = tan(gamma_max)``. Returns
+    the ridge axis (N, E), the roof (m), ``ds_fraction``, ``1 - 2 ds_fraction``,
+    ``pct_gyro``, ``1 - pct_gyro``, then per plane (lateral, longitudinal) ``pct``, the
+    layering scale (1/m), ``sigma`` (m), ``-1 / sigma^2`` (1/m^2) and the ``A``, ``B`` of
+    ``R = min(|v_r|^2 A, B)`` (s^2/m and m).
+    """
+    s_lat, s_lon, il_lat, il_lon, pct_lat, pct_lon, pg, dsf, roof, axn, axe = row[6:17]
+    rmin_lon = s_lon / tan_gamma  # R_min,LON (20), as min_climb_distance
+    return (axn, axe, roof, dsf, 1.0 - 2.0 * dsf, pg, 1.0 - pg,
+            pct_lat, il_lat, s_lat, -1.0 / (s_lat * s_lat), k_lat, math.inf,
+            pct_lon, il_lon, s_lon, -1.0 / (s_lon * s_lon), rmin_lon / EPS_SPEED2, rmin_lon)
+
+
+def _scalar_sum(pars, S, pN, pE, pH, c, s, vh, vH, C, best, sa, sc, sh, i0):
+    """The field of obstacles on Python floats, summed onto running totals.
+
+    ``pars`` holds one :func:`_scalar_par` tuple per obstacle, ``S`` its state
+    ``(PN, PE, PH, VN, VE, VH)`` (m, m/s). The moving point is ``pN, pE, pH`` (m), its
+    heading ``(c, s)`` = (cos, sin), horizontal speed ``vh`` and vertical speed ``vH``
+    (m/s). ``C, best`` (largest cost so far and its index) and ``sa, sc, sh`` (the
+    cost-weighted direction sum so far in the heading frame: along, cross, up) are
+    carried on; the obstacles are numbered from ``i0``. A plane outside its band (or off)
+    is skipped: it contributes exactly zero either way. Returns the updated
+    ``C, best, sa, sc, sh``.
+    """
+    sqrt, exp, copysign = math.sqrt, math.exp, math.copysign
+    tiny, sqrt_tiny, expmin, floor = _TINY, _SQRT_TINY, _EXPMIN, _FLOOR
+    i = i0
+    for (PN, PE, PH, VN, VE, VH), (axx, axy, roof, dsf, c1, pg, pm, pct0, il0, sigma0,
+                                   nis0, A0, B0, pct1, il1, sigma1, nis1, A1,
+                                   B1) in zip(S, pars, strict=True):
+        dN = PN - pN
+        dE = PE - pE
+        dH = PH - pH
+        along = c * dN + s * dE
+        cross = c * dE - s * dN
+        if axx != 0.0 or axy != 0.0:  # ridge: the axis point closest to the point
+            ax, ay = c * axx + s * axy, c * axy - s * axx
+            proj = along * ax + cross * ay
+            along -= proj * ax
+            cross -= proj * ay
+        rx = vh - c * VN - s * VE
+        cost3 = fx = fy0 = fy1 = 0.0
+        # lateral plane: (along, cross), layered by the height difference
+        t = dH * il0
+        l2 = 1.0 - t * t
+        if l2 > 0.0 and pct0 != 0.0 and pH < roof:
+            if l2 < floor:
+                l2 = floor
+            sig = sigma0 * sqrt(l2)
+            ry = s * VN - c * VE
+            sp2 = rx * rx + ry * ry
+            q = sqrt(sp2 + tiny)
+            ux = (rx + sqrt_tiny) / q
+            uy = ry / q
+            rm = sp2 * A0
+            if rm > B0:
+                rm = B0
+            ds = dsf * rm
+            a = along * ux + cross * uy - ds
+            b = cross * ux - along * uy
+            den = sig + ds + rm * c1 if a > 0.0 else sig + ds
+            g0 = sig / den
+            g0a = g0 * g0 * a
+            b2 = b * b
+            e = (g0a * a + b2) * (nis0 / l2)
+            cost = exp(e if e > expmin else expmin)
+            wm = pm / sqrt(g0a * g0a + b2 + tiny)
+            sw = copysign(pg / sqrt(a * a + b2 + tiny), b - tiny)
+            fa = b * sw - g0a * wm
+            fb = a * sw + b * wm
+            wt = pct0 / sqrt(fa * fa + fb * fb + tiny)
+            uwx = ux * wt
+            uwy = uy * wt
+            fx += fa * uwx + fb * uwy
+            fy0 = fa * uwy - fb * uwx
+            cost3 += pct0 * cost
+        # longitudinal plane: (along, height), layered by the distance to the plane
+        t = cross * il1
+        l2 = 1.0 - t * t
+        if l2 > 0.0 and pct1 != 0.0:
+            if l2 < floor:
+                l2 = floor
+            sig = sigma1 * sqrt(l2)
+            ry = vH - VH
+            sp2 = rx * rx + ry * ry
+            q = sqrt(sp2 + tiny)
+            ux = (rx + sqrt_tiny) / q
+            uy = ry / q
+            rm = sp2 * A1
+            if rm > B1:
+                rm = B1
+            ds = dsf * rm
+            a = along * ux + dH * uy - ds
+            b = dH * ux - along * uy
+            den = sig + ds + rm * c1 if a > 0.0 else sig + ds
+            g0 = sig / den
+            g0a = g0 * g0 * a
+            b2 = b * b
+            e = (g0a * a + b2) * (nis1 / l2)
+            cost = exp(e if e > expmin else expmin)
+            wm = pm / sqrt(g0a * g0a + b2 + tiny)
+            sw = copysign(pg / sqrt(a * a + b2 + tiny), b - tiny)
+            fa = b * sw - g0a * wm
+            fb = a * sw + b * wm
+            wt = pct1 / sqrt(fa * fa + fb * fb + tiny)
+            uwx = ux * wt
+            uwy = uy * wt
+            fx += fa * uwx + fb * uwy
+            fy1 = fa * uwy - fb * uwx
+            cost3 += pct1 * cost
+        if cost3 > C:
+            C, best = cost3, i
+        if cost3 != 0.0:
+            w = cost3 / sqrt(fx * fx + fy0 * fy0 + fy1 * fy1 + tiny)
+            sa += w * fx
+            sc += w * fy0
+            sh += w * fy1
+        i += 1
+    return C, best, sa, sc, sh
+
+
 class FastField:
     """The combined field at one moving point, tuned for the planner's hot path.
 
@@ -239,22 +364,29 @@ class FastField:
     safe divisions add ``1e-300`` to squared norms instead of masking.
 
     Up to :data:`SCALAR_MAX` obstacles the same formulas run on Python floats
-    (:meth:`_scalar`), a plane outside its band (or off) skipped: it contributes exactly
-    zero either way.
+    (:func:`_scalar_sum`), a plane outside its band (or off) skipped: it contributes
+    exactly zero either way.
+
+    **Moving rows.** The packed ``obstacles`` are the fixed part, packed once. A few
+    obstacles that change at every plan (other aircraft, re-predicted from their latest
+    state) are given by :meth:`set_moving`, which packs only them (one tuple of floats per
+    obstacle, on the scalar path whatever their number); they count after the packed
+    ones (index ``obstacles.n + k``) and the field is that of all of them together, the
+    same to rounding as packing ``fixed + moving`` afresh.
 
     Parameters
     ----------
     obstacles : ObstacleSet
+        The fixed part.
     phi_max, gamma_max : float
         rad.
     """
 
     def __init__(self, obstacles: ObstacleSet, phi_max: float, gamma_max: float):
-        from .lateral import EPS_SPEED2
-
         o = self.oset = obstacles
         n = self.n = o.n
-        k_lat = 1.0 / (G * math.tan(phi_max))
+        k_lat = self._k_lat = 1.0 / (G * math.tan(phi_max))
+        self._tan_gamma = math.tan(gamma_max)
         rmin_lon = o.rmin_lon(gamma_max)
         # R = min(|v_r|^2 A, B): lateral |v_r|^2 k_lat; longitudinal R_min,LON (ramped to 0
         # below |v_r|^2 = EPS_SPEED2, so that v_r = 0 gives the plain Gaussian)
@@ -271,21 +403,47 @@ class FastField:
         self._S_base = np.concatenate([o.p0, o.v0, np.ones((1, n))])[None]
         self._S_rate = np.concatenate([o.v0, np.zeros((4, n))])[None]
         self.S0 = self.states([0.0])[0]
-        # Z6 = M @ S: rows along, cross, dH (p_obj - p_o), rx, ry, rz (v_o - V_obj)
-        self.M = np.zeros((6, 7))
-        self.M[2, 2] = 1.0
-        self.M[5, 5] = -1.0
-        self._buffers()
-        # the scalar path: one tuple of parameters per obstacle
-        self.scalar = 0 < n <= SCALAR_MAX
-        ax = o.axis
-        self._par = [
-            (float(ax[0, i]), float(ax[1, i]), float(o.roof[i]),
-             float(self.dsf[i]), float(self.c1[i]), float(self.pg[i]), float(self.pm[i]),
-             tuple((float(self.pct[k, i]), float(self.inv_layer[k, i]),
-                    float(self.sigma[k, i]), float(self.nisig2[k, i]), float(self.A[k, i]),
-                    float(self.B[k, i])) for k in (0, 1)))
-            for i in range(n)]
+        # the scalar path (also for no fixed obstacle: then only moving rows count)
+        self.scalar = n <= SCALAR_MAX
+        self._par = ([_scalar_par(field_row(ob), k_lat, self._tan_gamma)
+                      for ob in o.obstacles] if self.scalar else [])
+        if not self.scalar:
+            # Z6 = M @ S: rows along, cross, dH (p_obj - p_o), rx, ry, rz (v_o - V_obj)
+            self.M = np.zeros((6, 7))
+            self.M[2, 2] = 1.0
+            self.M[5, 5] = -1.0
+            self._buffers()
+        self.set_moving(())
+
+    def set_moving(self, obstacles: Sequence[Obstacle]) -> None:
+        """Replace the moving rows (obstacles re-predicted at every plan), m, m/s.
+
+        Only these are packed (:func:`~morphnav.navigation.obstacles.field_row`, a few
+        microseconds each); the fixed obstacles stay as packed. ``()`` removes them.
+
+        Raises
+        ------
+        TypeError
+            When an item is not an :class:`Obstacle`.
+        """
+        mov = tuple(obstacles)
+        for i, ob in enumerate(mov):
+            if not isinstance(ob, Obstacle):
+                raise TypeError(f"moving[{i}]: expected an Obstacle, got {type(ob).__name__}")
+        self.moving = mov
+        rows = [field_row(ob) for ob in mov]
+        self._mpar = [_scalar_par(r, self._k_lat, self._tan_gamma) for r in rows]
+        self._m_base = np.array([r[0:6] for r in rows], dtype=float).reshape(len(mov), 6)
+        self._m_rate = np.concatenate([self._m_base[:, 3:6], np.zeros((len(mov), 3))],
+                                      axis=1)
+        self._m_fn = tuple(i for i, ob in enumerate(mov) if ob.position_fn is not None)
+        self._pars = self._par + self._mpar if self.scalar else self._mpar
+        self.is_moving = self.oset.is_moving or bool(mov)
+
+    @property
+    def count(self) -> int:
+        """Number of obstacles evaluated: the packed ones plus the moving rows."""
+        return self.n + len(self.moving)
 
     def states(self, times) -> np.ndarray:
         """Stacked obstacle states ``[P; V; 1]`` at the times (s), shape (J, 7, n).
@@ -304,14 +462,46 @@ class FastField:
 
     def prepare(self, states: np.ndarray):
         """States ``(J, 7, n)`` (from :meth:`states`) in the form :meth:`__call__` uses
-        fastest, indexable by the step ``j`` (per-obstacle lists on the scalar path)."""
+        fastest, indexable by the step ``j`` (per-obstacle lists ``(PN, PE, PH, VN, VE,
+        VH)`` on the scalar path)."""
         if self.scalar:
-            return np.asarray(states).transpose(0, 2, 1).tolist()
+            return np.asarray(states)[:, 0:6, :].transpose(0, 2, 1).tolist()
         return states
 
+    def steps(self, times) -> list:
+        """What :meth:`__call__` takes at each of the times, fixed and moving obstacles.
+
+        Parameters
+        ----------
+        times : array_like, shape (J,)
+            s.
+
+        Returns
+        -------
+        list, length J
+            One item per time for :meth:`__call__`.
+        """
+        t = np.asarray(times, dtype=float).reshape(-1)
+        J = t.size
+        if self.oset.is_moving:
+            fixed = self.prepare(self.states(t))
+        else:
+            fixed = [self.prepare(self.S0[None])[0]] * J
+        if not self.moving:
+            return fixed
+        mov = self._m_base[None] + t[:, None, None] * self._m_rate[None]
+        for i in self._m_fn:  # as ObstacleSet.states_at
+            ob = self.moving[i]
+            mov[:, i, 0:3] = ob.position_at(t)
+            mov[:, i, 3:6] = ob.velocity_at(t)
+        mov = mov.tolist()
+        if self.scalar:
+            return [f + m for f, m in zip(fixed, mov, strict=True)]
+        return list(zip(fixed, mov, strict=True))
+
     def __call__(self, S, pN: float, pE: float, pH: float, vN: float, vE: float, vH: float):
-        """Evaluate at one moving point (floats, m and m/s) against states ``S`` (7, n)
-        (or one step of :meth:`prepare`).
+        """Evaluate at one moving point (floats, m and m/s) against one item of
+        :meth:`steps` (or, without moving rows, the states ``S`` (7, n) of one time).
 
         Returns
         -------
@@ -320,7 +510,7 @@ class FastField:
         sN, sE, sH : float
             ``sum_i cost_i a_i`` (not normalised), (N, E, H).
         i : int
-            Index of the dominant obstacle.
+            Index of the dominant obstacle (moving rows after the packed ones).
         """
         vh = math.hypot(vN, vE)
         if vh > 0.0:
@@ -329,9 +519,27 @@ class FastField:
             c, s = 1.0, 0.0
         if self.scalar:
             if isinstance(S, np.ndarray):
-                S = S.T.tolist()
-            return self._scalar(S, pN, pE, pH, c, s, vh, vH)
-        return self._vector(S, pN, pE, pH, c, s, vh, vH)
+                S = S[0:6].T.tolist()
+            C, best, sa, sc, sh = _scalar_sum(self._pars, S, pN, pE, pH, c, s, vh, vH,
+                                              0.0, 0, 0.0, 0.0, 0.0, 0)
+            if C == 0.0:
+                return 0.0, 0.0, 0.0, 0.0, 0
+            return C, c * sa - s * sc, s * sa + c * sc, sh, best
+        if isinstance(S, tuple):
+            S, Sm = S
+        else:
+            Sm = ()
+        out = self._vector(S, pN, pE, pH, c, s, vh, vH)
+        if not self.moving:
+            return out
+        Cm, best, sa, sc, sh = _scalar_sum(self._mpar, Sm, pN, pE, pH, c, s, vh, vH,
+                                           0.0, 0, 0.0, 0.0, 0.0, self.n)
+        C, sN, sE, sH, i = out
+        if Cm > C:
+            C, i = Cm, best
+        if C == 0.0:
+            return 0.0, 0.0, 0.0, 0.0, 0
+        return C, sN + (c * sa - s * sc), sE + (s * sa + c * sc), sH + sh, i
 
     def _buffers(self) -> None:
         """Constants and preallocated buffers of the vector path.
@@ -541,74 +749,3 @@ class FastField:
             return 0.0, 0.0, 0.0, 0.0, i
         sa, sc, sh = dot(V3, w).tolist()
         return C, c * sa - s * sc, s * sa + c * sc, sh, i
-
-    def _scalar(self, S, pN, pE, pH, c, s, vh, vH):
-        """:meth:`__call__` on Python floats; ``S`` holds one ``(PN, PE, PH, VN, VE, VH,
-        1)`` per obstacle."""
-        sqrt, exp, copysign = math.sqrt, math.exp, math.copysign
-        C, best = 0.0, 0
-        sa = sc = sh = 0.0
-        for i, (PN, PE, PH, VN, VE, VH, _) in enumerate(S):
-            axx, axy, roof, dsf, c1, pg, pm, planes = self._par[i]
-            dN = PN - pN
-            dE = PE - pE
-            dH = PH - pH
-            along = c * dN + s * dE
-            cross = c * dE - s * dN
-            if axx != 0.0 or axy != 0.0:  # ridge: the axis point closest to the point
-                ax, ay = c * axx + s * axy, c * axy - s * axx
-                proj = along * ax + cross * ay
-                along -= proj * ax
-                cross -= proj * ay
-            rx = vh - c * VN - s * VE
-            cost3 = fx = 0.0
-            fys = [0.0, 0.0]
-            for k in (0, 1):
-                pct, il, sigma, nisig2, A, B = planes[k]
-                if k == 0:
-                    y, ry, t = cross, s * VN - c * VE, dH * il
-                else:
-                    y, ry, t = dH, vH - VH, cross * il
-                l2 = 1.0 - t * t
-                if not l2 > 0.0 or pct == 0.0 or (k == 0 and not pH < roof):
-                    continue  # outside the band or the plane off: exactly zero
-                if l2 < _FLOOR:
-                    l2 = _FLOOR
-                sig = sigma * sqrt(l2)
-                sp2 = rx * rx + ry * ry
-                q = sqrt(sp2 + _TINY)
-                ux = (rx + _SQRT_TINY) / q
-                uy = ry / q
-                rm = sp2 * A
-                if rm > B:
-                    rm = B
-                ds = dsf * rm
-                a = along * ux + y * uy - ds
-                b = y * ux - along * uy
-                den = sig + ds + rm * c1 if a > 0.0 else sig + ds
-                g0 = sig / den
-                g0a = g0 * g0 * a
-                b2 = b * b
-                e = (g0a * a + b2) * (nisig2 / l2)
-                cost = exp(e if e > _EXPMIN else _EXPMIN)
-                wm = pm / sqrt(g0a * g0a + b2 + _TINY)
-                sw = copysign(pg / sqrt(a * a + b2 + _TINY), b - _TINY)
-                fa = b * sw - g0a * wm
-                fb = a * sw + b * wm
-                wt = pct / sqrt(fa * fa + fb * fb + _TINY)
-                uwx = ux * wt
-                uwy = uy * wt
-                fx += fa * uwx + fb * uwy
-                fys[k] = fa * uwy - fb * uwx
-                cost3 += pct * cost
-            if cost3 > C:
-                C, best = cost3, i
-            if cost3 != 0.0:
-                fy0, fy1 = fys
-                w = cost3 / sqrt(fx * fx + fy0 * fy0 + fy1 * fy1 + _TINY)
-                sa += w * fx
-                sc += w * fy0
-                sh += w * fy1
-        if C == 0.0:
-            return 0.0, 0.0, 0.0, 0.0, 0
-        return C, c * sa - s * sc, s * sa + c * sc, sh, best

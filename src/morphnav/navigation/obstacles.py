@@ -31,7 +31,7 @@ import numpy as np
 
 from .longitudinal import min_climb_distance
 
-__all__ = ["Obstacle", "ObstacleSet", "KINDS"]
+__all__ = ["Obstacle", "ObstacleSet", "KINDS", "ROW", "field_row"]
 
 #: The obstacle kinds.
 KINDS = ("ellipsoid", "column", "ridge", "aircraft")
@@ -334,6 +334,48 @@ def _ellipse_distance(px, py, a, b, iterations: int = 6):
     return np.where(inside, -dist, dist)
 
 
+#: The fields of :func:`field_row`, in order.
+ROW = ("pN", "pE", "pH", "vN", "vE", "vH", "sigma_lat", "sigma_lon", "inv_layer_lat",
+       "inv_layer_lon", "pct_lat", "pct_lon", "pct_gyro", "ds_fraction", "roof", "axis_N",
+       "axis_E", "radius_lat", "radius_lon")
+
+
+def field_row(o: Obstacle) -> tuple[float, ...]:
+    """One obstacle's numbers as the morphing fields use them (the fields of :data:`ROW`).
+
+    Parameters
+    ----------
+    o : Obstacle
+
+    Returns
+    -------
+    tuple of float
+        Position at ``t = 0`` (m) and constant velocity (m/s), (N, E, H); the field radii
+        of the lateral and longitudinal planes ``sigma_lat``, ``sigma_lon`` (m; where a
+        plane is off, a finite dummy, the other plane's radius, so that no inf/NaN reaches
+        the kernels); the layering scales ``1 / sigma_lon`` (lateral plane, layered by the
+        height difference) and ``1 / sigma_lat`` (longitudinal plane, layered by the
+        distance to the plane), 1/m, zero where a plane is unlayered (column, ridge);
+        ``pct_lat``, ``pct_lon``, ``pct_gyro``, ``ds_fraction``; the roof height (m,
+        ``inf`` when uncapped); a ridge's horizontal axis unit vector (N, E), zero for
+        other kinds; the physical sizes ``radius_lat``, ``radius_lon`` (m).
+    """
+    kind = o.kind
+    s_lat, s_lon = o.sigma_lat, o.sigma_lon
+    if kind == "ridge":
+        s_lat = s_lon
+    elif kind == "column":
+        s_lon = s_lat
+    p, v = o.position, o.velocity
+    ax = (math.cos(o.axis_heading), math.sin(o.axis_heading)) if kind == "ridge" else (0.0, 0.0)
+    return (float(p[0]), float(p[1]), float(p[2]), float(v[0]), float(v[1]), float(v[2]),
+            s_lat, s_lon, 0.0 if kind == "column" else 1.0 / s_lon,
+            0.0 if kind == "ridge" else 1.0 / s_lat, float(o.pct_lat), float(o.pct_lon),
+            float(o.pct_gyro), float(o.ds_fraction),
+            math.inf if o.roof_height is None else float(o.roof_height), ax[0], ax[1],
+            float(o.radius_lat), float(o.radius_lon))
+
+
 class ObstacleSet:
     """A sequence of :class:`Obstacle` packed into struct-of-arrays form (built once).
 
@@ -371,32 +413,22 @@ class ObstacleSet:
         self.obstacles = obs
         n = self.n = len(obs)
         self.kind = np.array([o.kind for o in obs], dtype=object)
-        self.p0 = np.array([o.position for o in obs], dtype=float).reshape(n, 3).T.copy()
-        self.v0 = np.array([o.velocity for o in obs], dtype=float).reshape(n, 3).T.copy()
-        sig_lat = np.array([o.sigma_lat for o in obs], dtype=float)
-        sig_lon = np.array([o.sigma_lon for o in obs], dtype=float)
-        is_col = np.array([o.kind == "column" for o in obs], dtype=bool)
-        is_ridge = np.array([o.kind == "ridge" for o in obs], dtype=bool)
-        self.radius = np.array([[o.radius_lat for o in obs], [o.radius_lon for o in obs]],
-                               dtype=float).reshape(2, n)
-        # finite dummies where a plane is off, so that no inf/NaN reaches the kernel
-        s_lat = np.where(is_ridge, sig_lon, sig_lat)
-        s_lon = np.where(is_col, sig_lat, sig_lon)
-        self.sigma = np.vstack([s_lat, s_lon]).reshape(2, n)
-        self.inv_layer = np.vstack([np.where(is_col, 0.0, 1.0 / s_lon),
-                                    np.where(is_ridge, 0.0, 1.0 / s_lat)]).reshape(2, n)
-        self.pct = np.array([[o.pct_lat for o in obs], [o.pct_lon for o in obs]],
-                            dtype=float).reshape(2, n)
+        # one row per obstacle (field_row), so the fields' per-obstacle numbers are made in
+        # one place for packed sets and for the planner's moving rows alike
+        r = np.array([field_row(o) for o in obs], dtype=float).reshape(n, len(ROW)).T
+        self.p0 = r[0:3].copy()
+        self.v0 = r[3:6].copy()
+        self.radius = r[17:19].copy()
+        self.sigma = r[6:8].copy()
+        self.inv_layer = r[8:10].copy()
+        self.pct = r[10:12].copy()
         self.on = (self.pct > 0.0).astype(float)
-        self.pct_gyro = np.array([o.pct_gyro for o in obs], dtype=float)
-        self.ds_fraction = np.array([o.ds_fraction for o in obs], dtype=float)
-        self.roof = np.array([math.inf if o.roof_height is None else float(o.roof_height)
-                              for o in obs], dtype=float)
+        self.pct_gyro = r[12].copy()
+        self.ds_fraction = r[13].copy()
+        self.roof = r[14].copy()
         self.has_roof = bool(np.isfinite(self.roof).any())
-        ax = np.array([[math.cos(o.axis_heading), math.sin(o.axis_heading)] for o in obs],
-                      dtype=float).reshape(n, 2).T
-        self.axis = np.where(is_ridge[None, :], ax, 0.0)
-        self.has_ridge = bool(is_ridge.any())
+        self.axis = r[15:17].copy()
+        self.has_ridge = bool((self.kind == "ridge").any())
         self.fn_index = tuple(i for i, o in enumerate(obs) if o.position_fn is not None)
         self.is_moving = bool(self.fn_index) or bool(np.any(self.v0 != 0.0))
         self._rmin_lon_cache: dict[float, np.ndarray] = {}

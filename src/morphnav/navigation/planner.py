@@ -237,9 +237,38 @@ class MovingPointPlanner:
 
     # ------------------------------------------------------------------ state
     def set_obstacles(self, obstacles: ObstacleSet | Sequence[Obstacle]) -> None:
-        """Replace the obstacles (packed once here)."""
-        self.obstacles = as_obstacle_set(obstacles)
-        self._fast = FastField(self.obstacles, self.phi_max, self.gamma_max)
+        """Replace the fixed obstacles (packed once here) and drop the moving ones."""
+        self._fixed = as_obstacle_set(obstacles)
+        self._fast = FastField(self._fixed, self.phi_max, self.gamma_max)
+        self._all: ObstacleSet | None = self._fixed
+
+    def set_moving(self, obstacles: Sequence[Obstacle]) -> None:
+        """Replace the moving obstacles, keeping the fixed ones as packed.
+
+        For obstacles that change at every plan (other aircraft, re-predicted from their
+        latest state): only these are packed, so that a plan costs what the field costs.
+        They count after the fixed obstacles; the plan is the same (to rounding) as after
+        ``set_obstacles(fixed + moving)``.
+
+        Parameters
+        ----------
+        obstacles : sequence of Obstacle
+            The moving obstacles (positions m, velocities m/s); ``()`` removes them.
+        """
+        self._fast.set_moving(obstacles)
+        self._all = None if self._fast.moving else self._fixed
+
+    @property
+    def obstacles(self) -> ObstacleSet:
+        """All obstacles the planner avoids, fixed then moving (packed when first asked)."""
+        if self._all is None:
+            self._all = ObstacleSet(self._fixed.obstacles + self._fast.moving)
+        return self._all
+
+    def _obstacle(self, i: int) -> Obstacle:
+        """Obstacle ``i`` of :attr:`obstacles` (fixed then moving), without packing."""
+        nf = self._fixed.n
+        return self._fixed.obstacles[i] if i < nf else self._fast.moving[i - nf]
 
     def reset(self) -> None:
         """Forget the stuck-rule memory (the chosen side and the heading-change history)."""
@@ -256,7 +285,7 @@ class MovingPointPlanner:
     def _field_loop(self, t, pN, pE, pH, vN, vE, vH):
         S = [0.0, 0.0, 0.0]
         best, C = 0, 0.0
-        for i, o in enumerate(self.obstacles.obstacles):
+        for i, o in enumerate(self._fixed.obstacles + self._fast.moving):
             ci, ai, *_ = obstacle_field_loop(o, (pN, pE, pH), (vN, vE, vH), self.phi_max,
                                              self.gamma_max, t)
             if ci > C:
@@ -314,13 +343,12 @@ class MovingPointPlanner:
         dxi_max, dga_max, ga_lim = self.dxi_max, self.dgamma_max, self.gamma_rmax
         k = self.weight_exponent
         stuck_cost, stuck_norm = self.stuck_cost, self.stuck_norm
-        oset = self.obstacles
+        fast = self._fast
+        n_obs = fast.count
         times = t0 + dt * np.arange(n + 1)
         vectorized = self.backend == "vectorized"
-        fast = self._fast
-        if oset.n and vectorized:
-            states = fast.prepare(fast.states(times[:-1])) if oset.is_moving else None
-            S0 = fast.prepare(fast.S0[None])[0]
+        if n_obs and vectorized:
+            steps = fast.steps(times[:-1]) if fast.is_moving else [fast.steps([t0])[0]] * n
         vh = math.hypot(vN, vE)
         track = self.track_at(p)
         xi = math.atan2(vE, vN) if vh > 0.0 else track.heading
@@ -328,20 +356,23 @@ class MovingPointPlanner:
         rows: list[tuple[float, ...]] = []
         stuck_flags: list[bool] = []
         hist = self._dxi_hist
+        n_hist = self.oscillation_steps
         fixed_track = isinstance(self.trajectory, (StraightTrack, TurningTrack))
+        pi, tau = math.pi, 2.0 * math.pi  # _wrap, inlined
+        sqrt, hypot, atan2, cos, sin = math.sqrt, math.hypot, math.atan2, math.cos, math.sin
+        cx, sx = cos(xi), sin(xi)
         for j in range(n):
             if not fixed_track:
                 track = self.trajectory(np.array((pN, pE, pH)))
             tN, tE, tH = track.direction_scalar(pN, pE, pH)
-            if oset.n == 0:
+            if n_obs == 0:
                 C = 0.0
             elif vectorized:
-                C, aN, aE, aH, idom = fast(S0 if states is None else states[j],
-                                           pN, pE, pH, vN, vE, vH)
+                C, aN, aE, aH, idom = fast(steps[j], pN, pE, pH, vN, vE, vH)
             else:
                 C, aN, aE, aH, idom = self._field_loop(float(times[j]), pN, pE, pH, vN, vE, vH)
             if C > 0.0:
-                sn = math.sqrt(aN * aN + aE * aE + aH * aH)
+                sn = sqrt(aN * aN + aE * aE + aH * aH)
                 if sn > 0.0:
                     aN, aE, aH = aN / sn, aE / sn, aH / sn
                 w = 1.0 - (1.0 - min(C, 1.0)) ** k
@@ -351,20 +382,20 @@ class MovingPointPlanner:
             else:
                 w = 0.0
                 dN, dE, dH = tN, tE, tH
-            hmag = math.hypot(dN, dE)
-            cx, sx = math.cos(xi), math.sin(xi)
+            hmag = hypot(dN, dE)
             stuck = False
             if C >= stuck_cost:
-                mag = math.sqrt(hmag * hmag + dH * dH)
+                mag = sqrt(hmag * hmag + dH * dH)
                 stuck = (mag < stuck_norm or dN * cx + dE * sx < 0.0
                          or self._oscillating(dxi_max))
             elif C < 0.5 * stuck_cost:
                 self._escape = None
             if stuck:
                 if self._escape is None:
-                    lateral = bool(oset.pct[0, idom] >= oset.pct[1, idom])
+                    ob = self._obstacle(idom)
+                    lateral = bool(ob.pct_lat >= ob.pct_lon)
                     _, _, _, _, s_lat, s_lon = obstacle_field_loop(
-                        oset.obstacles[idom], (pN, pE, pH), (vN, vE, vH), self.phi_max,
+                        ob, (pN, pE, pH), (vN, vE, vH), self.phi_max,
                         self.gamma_max, float(times[j]))
                     sd = s_lat if lateral else s_lon
                     # centroid right of / above v_r (side +1): turn left / dive
@@ -377,18 +408,30 @@ class MovingPointPlanner:
                     xi_des = xi
                     ga_des = ga + sgn * dga_max
             else:
-                xi_des = math.atan2(dE, dN) if hmag > 1e-12 else xi
-                ga_des = math.atan2(dH, hmag)
-            dxi = _wrap(xi_des - xi)
-            dxi = max(-dxi_max, min(dxi_max, dxi))
+                xi_des = atan2(dE, dN) if hmag > 1e-12 else xi
+                ga_des = atan2(dH, hmag)
+            dxi = (xi_des - xi + pi) % tau - pi
+            if dxi > dxi_max:  # |dxi| <= dxi_max (30)
+                dxi = dxi_max
+            elif dxi < -dxi_max:
+                dxi = -dxi_max
             hist.append(dxi)
-            if len(hist) > self.oscillation_steps:
+            if len(hist) > n_hist:
                 del hist[0]
-            xi = _wrap(xi + dxi)
-            ga_new = max(ga - dga_max, min(ga + dga_max, ga_des))
-            ga = max(-ga_lim, min(ga_lim, ga_new))
-            cg = math.cos(ga)
-            vN, vE, vH = v_od * cg * math.cos(xi), v_od * cg * math.sin(xi), v_od * math.sin(ga)
+            xi = (xi + dxi + pi) % tau - pi
+            if ga_des > ga + dga_max:  # |dgamma| <= dgamma_max (31), then |gamma| <= limit
+                ga = ga + dga_max
+            elif ga_des < ga - dga_max:
+                ga = ga - dga_max
+            else:
+                ga = ga_des
+            if ga > ga_lim:
+                ga = ga_lim
+            elif ga < -ga_lim:
+                ga = -ga_lim
+            cg = cos(ga)
+            cx, sx = cos(xi), sin(xi)
+            vN, vE, vH = v_od * cg * cx, v_od * cg * sx, v_od * sin(ga)
             pN += vN * dt
             pE += vE * dt
             pH += vH * dt

@@ -55,7 +55,7 @@ from morphnav.simulation.scenario import Scenario
 __all__ = ["ClosedLoop", "run_scenario", "REANCHOR_DISTANCE", "envelope_violation", "PLANNERS"]
 
 #: The planners a scenario's ``planner.method`` selects (one interface: ``plan``,
-#: ``set_obstacles``, ``reset``).
+#: ``set_obstacles``, ``set_moving``, ``reset``).
 PLANNERS = {"morphing": MovingPointPlanner, "apf": ApfPlanner}
 
 #: Distance (m) between an aircraft and its moving point beyond which the point is
@@ -275,7 +275,7 @@ class ClosedLoop:
         n = c.spec.controller.horizon
         if replan or c.positions is None:
             if c.spec.mutual_avoidance and len(self.craft) > 1:
-                c.planner.set_obstacles(c.seen + self._others_as_obstacles(i))
+                c.planner.set_moving(self._others_as_obstacles(i))  # seen: packed once
             plan = c.planner.plan(c.mp, c.mp_v, t0=t, n=n, commit=self.plan_every)
             c.positions = np.vstack([c.mp, plan.positions])
             c.velocities = np.vstack([c.mp_v, plan.velocities])
