@@ -403,8 +403,9 @@ class FastField:
         self._S_base = np.concatenate([o.p0, o.v0, np.ones((1, n))])[None]
         self._S_rate = np.concatenate([o.v0, np.zeros((4, n))])[None]
         self.S0 = self.states([0.0])[0]
-        # the scalar path (also for no fixed obstacle: then only moving rows count)
         self.scalar = n <= SCALAR_MAX
+        self._S0_step = self.prepare(self.S0[None])[0]  # the states of a static set
+        # the scalar path (also for no fixed obstacle: then only moving rows count)
         self._par = ([_scalar_par(field_row(ob), k_lat, self._tan_gamma)
                       for ob in o.obstacles] if self.scalar else [])
         if not self.scalar:
@@ -433,9 +434,9 @@ class FastField:
         self.moving = mov
         rows = [field_row(ob) for ob in mov]
         self._mpar = [_scalar_par(r, self._k_lat, self._tan_gamma) for r in rows]
-        self._m_base = np.array([r[0:6] for r in rows], dtype=float).reshape(len(mov), 6)
-        self._m_rate = np.concatenate([self._m_base[:, 3:6], np.zeros((len(mov), 3))],
-                                      axis=1)
+        base = np.array([r[0:6] for r in rows], dtype=float).reshape(len(mov), 6)
+        self._m_base = base[None]  # (1, k, 6): position, velocity
+        self._m_rate = np.concatenate([base[:, 3:6], np.zeros((len(mov), 3))], axis=1)[None]
         self._m_fn = tuple(i for i, ob in enumerate(mov) if ob.position_fn is not None)
         self._pars = self._par + self._mpar if self.scalar else self._mpar
         self.is_moving = self.oset.is_moving or bool(mov)
@@ -483,21 +484,24 @@ class FastField:
         """
         t = np.asarray(times, dtype=float).reshape(-1)
         J = t.size
-        if self.oset.is_moving:
-            fixed = self.prepare(self.states(t))
-        else:
-            fixed = [self.prepare(self.S0[None])[0]] * J
+        fixed = self.prepare(self.states(t)) if self.oset.is_moving else None
         if not self.moving:
-            return fixed
-        mov = self._m_base[None] + t[:, None, None] * self._m_rate[None]
-        for i in self._m_fn:  # as ObstacleSet.states_at
+            return fixed if fixed is not None else [self._S0_step] * J
+        mov = self._m_base + t[:, None, None] * self._m_rate  # as ObstacleSet.states_at
+        for i in self._m_fn:
             ob = self.moving[i]
             mov[:, i, 0:3] = ob.position_at(t)
             mov[:, i, 3:6] = ob.velocity_at(t)
         mov = mov.tolist()
-        if self.scalar:
-            return [f + m for f, m in zip(fixed, mov, strict=True)]
-        return list(zip(fixed, mov, strict=True))
+        if not self.scalar:
+            return list(zip(fixed if fixed is not None else [self.S0] * J, mov,
+                            strict=True))
+        if not self.n:
+            return mov
+        if fixed is None:
+            f = self._S0_step
+            return [f + m for m in mov]
+        return [f + m for f, m in zip(fixed, mov, strict=True)]
 
     def __call__(self, S, pN: float, pE: float, pH: float, vN: float, vE: float, vH: float):
         """Evaluate at one moving point (floats, m and m/s) against one item of

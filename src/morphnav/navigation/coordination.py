@@ -75,6 +75,11 @@ class Senses(NamedTuple):
     diverging: bool
 
 
+def _floats3(x) -> list[float]:
+    """A 3-vector (m or m/s) as three Python floats."""
+    return np.asarray(x, dtype=float).reshape(3).tolist()
+
+
 def resolution_senses(p_own, v_own, p_other, v_other, own_id: str, other_id: str,
                       tie_distance: float = TIE_DISTANCE) -> Senses:
     """The coordinated senses of the own aircraft against another (module docstring).
@@ -99,22 +104,25 @@ def resolution_senses(p_own, v_own, p_other, v_other, own_id: str, other_id: str
     """
     if own_id == other_id:
         raise ValueError(f"own_id, other_id: must differ to break ties, both {own_id!r}")
-    r = np.asarray(p_other, dtype=float) - np.asarray(p_own, dtype=float)
-    v = np.asarray(v_other, dtype=float) - np.asarray(v_own, dtype=float)
-    vh2 = float(v[0] * v[0] + v[1] * v[1])
-    closing = float(r[0] * v[0] + r[1] * v[1])
+    # on floats (called at every plan: NumPy on 3-vectors costs more than the arithmetic)
+    po, pw = _floats3(p_other), _floats3(p_own)
+    vo, vw = _floats3(v_other), _floats3(v_own)
+    r = (po[0] - pw[0], po[1] - pw[1], po[2] - pw[2])
+    v = (vo[0] - vw[0], vo[1] - vw[1], vo[2] - vw[2])
+    vh2 = v[0] * v[0] + v[1] * v[1]
+    closing = r[0] * v[0] + r[1] * v[1]
     t = max(0.0, -closing / vh2) if vh2 > 0.0 else 0.0
-    mN, mE = float(r[0] + v[0] * t), float(r[1] + v[1] * t)
-    mv = float(r[2] + v[2] * t)
+    mN, mE = r[0] + v[0] * t, r[1] + v[1] * t
+    mv = r[2] + v[2] * t
     mh = math.hypot(mN, mE)
     if mh >= tie_distance:
         keep = np.array([mN / mh, mE / mh])
     else:
         # the other kept on the left of w = v_own - v_other: each passes right of w
-        wN, wE = -float(v[0]), -float(v[1])
+        wN, wE = -v[0], -v[1]
         wn = math.hypot(wN, wE)
         if wn == 0.0:  # no relative motion: keep it where it is (or East, if coincident)
-            rn = math.hypot(float(r[0]), float(r[1]))
+            rn = math.hypot(r[0], r[1])
             keep = np.array([r[0] / rn, r[1] / rn]) if rn > 0 else np.array([0.0, 1.0])
         else:
             keep = np.array([wE / wn, -wN / wn])
@@ -143,35 +151,38 @@ def oriented_obstacle(position, velocity, mp, mp_v, senses: Senses
     position, velocity : ndarray, shape (3,)
         The (possibly reflected) position and the unchanged velocity.
     """
-    P = np.array(position, dtype=float)
-    V = np.asarray(velocity, dtype=float)
+    V = np.array(velocity, dtype=float)
     if senses.diverging:
-        return P, V.copy()
-    mp = np.asarray(mp, dtype=float)
-    mp_v = np.asarray(mp_v, dtype=float)
+        return np.array(position, dtype=float), V
+    # on floats (called at every plan: NumPy on 3-vectors costs more than the arithmetic)
+    PN, PE, PH = _floats3(position)
+    VN, VE, VH = V.tolist()
+    mN, mE, mH = _floats3(mp)
+    mvN, mvE, mvH = _floats3(mp_v)
     # horizontal: the side of the line through mp along w = v_mp - V (the field's v_r)
-    wN, wE = float(mp_v[0] - V[0]), float(mp_v[1] - V[1])
+    wN, wE = mvN - VN, mvE - VE
     wn = math.hypot(wN, wE)
     if wn > 0.0:
         uN, uE = wN / wn, wE / wn
-        dN, dE = float(P[0] - mp[0]), float(P[1] - mp[1])
+        dN, dE = PN - mN, PE - mE
+        kN, kE = float(senses.keep_h[0]), float(senses.keep_h[1])
         off = uN * dE - uE * dN  # > 0: right of w
-        want = uN * senses.keep_h[1] - uE * senses.keep_h[0]
+        want = uN * kE - uE * kN
         if want != 0.0 and off * want <= 0.0:
             along = dN * uN + dE * uE
             # reflect (|off| kept; a point on the line is put just on the wanted side)
             o = max(abs(off), 1e-3) * math.copysign(1.0, want)
-            P[0] = mp[0] + along * uN - o * uE
-            P[1] = mp[1] + along * uE + o * uN
+            PN = mN + along * uN - o * uE
+            PE = mE + along * uE + o * uN
     # vertical: the side of the line through mp along (w, v_mp,H - V_H) in the plane of
     # the moving point's heading
-    vh = math.hypot(float(mp_v[0]), float(mp_v[1]))
-    cN, cE = (float(mp_v[0]) / vh, float(mp_v[1]) / vh) if vh > 0.0 else (1.0, 0.0)
+    vh = math.hypot(mvN, mvE)
+    cN, cE = (mvN / vh, mvE / vh) if vh > 0.0 else (1.0, 0.0)
     ua = wN * cN + wE * cE
-    uz = float(mp_v[2] - V[2])
-    d_along = float((P[0] - mp[0]) * cN + (P[1] - mp[1]) * cE)
+    uz = mvH - VH
+    d_along = (PN - mN) * cN + (PE - mE) * cE
     slope = uz / ua if abs(ua) > 1e-9 * max(1.0, abs(uz)) else 0.0
-    delta = float(P[2] - mp[2]) - d_along * slope  # height above the line
+    delta = (PH - mH) - d_along * slope  # height above the line
     if delta * senses.keep_v <= 0.0:
-        P[2] -= delta - max(abs(delta), 1e-3) * senses.keep_v
-    return P, V.copy()
+        PH -= delta - max(abs(delta), 1e-3) * senses.keep_v
+    return np.array([PN, PE, PH]), V

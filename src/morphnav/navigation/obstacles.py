@@ -45,7 +45,8 @@ def _vec3(value, name: str, planar: bool = False) -> np.ndarray:
         arr = np.array([arr[0], arr[1], 0.0])
     if arr.shape != (3,):
         raise ValueError(f"{name}: must be a 3-vector (N, E, H), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
+    x, y, z = arr.tolist()  # floats: cheaper than np.all(np.isfinite(arr)) (per plan)
+    if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
         raise ValueError(f"{name}: must be finite, got {arr.tolist()}")
     return arr
 

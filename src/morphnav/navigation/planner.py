@@ -333,12 +333,12 @@ class MovingPointPlanner:
         commit = min(int(commit), n)
         p = np.asarray(position, dtype=float).reshape(-1)
         v = np.asarray(velocity, dtype=float).reshape(-1)
-        if p.shape != (3,) or v.shape != (3,) or not (np.all(np.isfinite(p))
-                                                      and np.all(np.isfinite(v))):
+        if p.shape != (3,) or v.shape != (3,) or not all(map(math.isfinite, p.tolist()
+                                                                + v.tolist())):
             raise ValueError(f"position, velocity: must be finite (N, E, H) 3-vectors, got "
                              f"{position!r}, {velocity!r}")
-        pN, pE, pH = float(p[0]), float(p[1]), float(p[2])
-        vN, vE, vH = float(v[0]), float(v[1]), float(v[2])
+        pN, pE, pH = p.tolist()
+        vN, vE, vH = v.tolist()
         dt, v_od = self.dt, self.v_od
         dxi_max, dga_max, ga_lim = self.dxi_max, self.dgamma_max, self.gamma_rmax
         k = self.weight_exponent
@@ -348,7 +348,7 @@ class MovingPointPlanner:
         times = t0 + dt * np.arange(n + 1)
         vectorized = self.backend == "vectorized"
         if n_obs and vectorized:
-            steps = fast.steps(times[:-1]) if fast.is_moving else [fast.steps([t0])[0]] * n
+            steps = fast.steps(times[:-1]) if fast.is_moving else [fast.steps((t0,))[0]] * n
         vh = math.hypot(vN, vE)
         track = self.track_at(p)
         xi = math.atan2(vE, vN) if vh > 0.0 else track.heading
@@ -375,10 +375,11 @@ class MovingPointPlanner:
                 sn = sqrt(aN * aN + aE * aE + aH * aH)
                 if sn > 0.0:
                     aN, aE, aH = aN / sn, aE / sn, aH / sn
-                w = 1.0 - (1.0 - min(C, 1.0)) ** k
-                dN = (1.0 - w) * tN + w * aN
-                dE = (1.0 - w) * tE + w * aE
-                dH = (1.0 - w) * tH + w * aH
+                w = 1.0 - (1.0 - (C if C < 1.0 else 1.0)) ** k
+                u = 1.0 - w
+                dN = u * tN + w * aN
+                dE = u * tE + w * aE
+                dH = u * tH + w * aH
             else:
                 w = 0.0
                 dN, dE, dH = tN, tE, tH
@@ -387,7 +388,7 @@ class MovingPointPlanner:
             if C >= stuck_cost:
                 mag = sqrt(hmag * hmag + dH * dH)
                 stuck = (mag < stuck_norm or dN * cx + dE * sx < 0.0
-                         or self._oscillating(dxi_max))
+                         or (len(hist) >= n_hist and self._oscillating(dxi_max)))
             elif C < 0.5 * stuck_cost:
                 self._escape = None
             if stuck:
