@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 
 from morphnav.campaign import cli_run, load_campaign
 from morphnav.campaign.dispersions import dispersed_data
-from morphnav.campaign.metrics import TRACKING_KEYS, run_metrics
+from morphnav.campaign.metrics import TRACKING_KEYS, run_metrics, software_label
 from morphnav.campaign.report import PLANNER_MEASURES
 from morphnav.campaign.safety_report import HMD_DRAW, outcome_points
 from morphnav.campaign.store import RunStore
@@ -100,6 +100,7 @@ def test_every_run_row_has_the_deviation_and_effort_metrics(flown):
             assert math.isfinite(r[k]) and r[k] >= 0, (r["run"], r["variant"], k)
         assert r["rms_track_distance_m"] <= r["max_track_distance_m"]
         assert r["off_track_s"] <= r["simulated_s"] + 1e-9
+        assert r["software"] == software_label()  # the worker runs this checkout
     # avoidance off flies the nominal tracks: far less deviation and effort than avoiding
     for run in range(3):
         by = {r["variant"]: r for r in rows if r["run"] == run}
@@ -134,6 +135,7 @@ def test_planners_block_aggregates_the_rows(flown):
     assert json.loads((out / "summary.json").read_text())["planners"] == block
     html = (out / "summary.html").read_text()
     assert "Planners side by side" in html
+    assert "Worst runs: separation (apf planner)" in html
     section = html[html.index("Planners side by side"):html.index("Distributions")]
     for key in PLANNER_MEASURES:
         if key != "min_clearance_m":  # no obstacle: hidden
@@ -189,6 +191,9 @@ def test_safety_report_counts_are_summary_json(flown, tmp_path):
     assert f"seed {summary['seed']}, {summary['runs']} runs asked, " \
            f"{summary['finished']} finished" in md
     assert re.search(r"morphnav \d+\.\d+\S*, commit ", md)
+    # and the software that flew the runs, as each row records it
+    assert summary["software"] and all(v.startswith("morphnav ") for v in summary["software"])
+    assert f"flown with: {', '.join(summary['software'])}" in md
     assert re.search(r"Generated on \d{4}-\d\d-\d\d", md)
     # counts, rates and intervals per arm
     arms = {**summary["planners"], "unmitigated": summary["unmitigated"]}

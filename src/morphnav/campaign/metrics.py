@@ -34,7 +34,10 @@ Definitions (SI):
 
 from __future__ import annotations
 
+import functools
 import math
+import subprocess
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -48,11 +51,54 @@ from morphnav.results.metrics import (
 )
 from morphnav.simulation.record import NMAC_HORIZONTAL, NMAC_VERTICAL, RunRecord
 
-__all__ = ["run_metrics", "NMAC_HORIZONTAL", "NMAC_VERTICAL", "TRACKING_KEYS"]
+__all__ = ["run_metrics", "NMAC_HORIZONTAL", "NMAC_VERTICAL", "TRACKING_KEYS",
+           "software_version", "software_label"]
 
 #: The per-run tracking and control-effort keys (see the module text), SI units in names.
 TRACKING_KEYS = ("max_track_distance_m", "rms_track_distance_m", "off_track_s",
                  "surface_travel_rad", "throttle_travel")
+
+
+@functools.cache
+def software_version() -> dict[str, str | None]:
+    """The installed morphnav version and, from a git checkout, its commit (once per
+    process).
+
+    Returns
+    -------
+    dict
+        ``version`` (None when not installed), ``commit`` (``git rev-parse HEAD`` of the
+        checkout holding the package, with ``+dirty`` when tracked files changed; None
+        outside a checkout or without git).
+    """
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        ver = version("morphnav")
+    except PackageNotFoundError:
+        ver = None
+    here = str(Path(__file__).resolve().parent)
+    commit = None
+    try:
+        head = subprocess.run(["git", "-C", here, "rev-parse", "HEAD"], capture_output=True,
+                              text=True, timeout=10)
+        if head.returncode == 0:
+            commit = head.stdout.strip()
+            dirty = subprocess.run(["git", "-C", here, "status", "--porcelain",
+                                    "--untracked-files=no"], capture_output=True, text=True,
+                                   timeout=10)
+            if dirty.returncode == 0 and dirty.stdout.strip():
+                commit += "+dirty"
+    except (OSError, subprocess.SubprocessError):
+        commit = None
+    return {"version": ver, "commit": commit}
+
+
+def software_label() -> str:
+    """``"morphnav VERSION (COMMIT)"`` of :func:`software_version` (the row's ``software``)."""
+    sw = software_version()
+    text = f"morphnav {sw['version'] or 'unknown'}"
+    return f"{text} ({sw['commit']})" if sw["commit"] else text
 
 
 def _controller_totals(record: RunRecord) -> dict[str, int]:
@@ -100,7 +146,8 @@ def run_metrics(record: RunRecord) -> dict[str, Any]:
         ``event_detail``, ``simulated_s``, ``wall_s``, ``n_aircraft``, the clearance and
         separation keys, ``collision``, ``nmac``, ``midair``, the controller totals and
         ``fallback_samples`` (recorded samples flown on a fallback) and the
-        :data:`TRACKING_KEYS`.
+        :data:`TRACKING_KEYS` and ``software`` (:func:`software_label`: the version and
+        commit that flew the run).
     """
     cols = record.columns
     safety = safety_summary(record)
@@ -147,5 +194,6 @@ def run_metrics(record: RunRecord) -> dict[str, Any]:
         **_controller_totals(record),
         "fallback_samples": int(np.count_nonzero((fb != "") & (fb != "None"))),
         **_tracking(record),
+        "software": software_label(),
     }
     return row

@@ -29,7 +29,6 @@ from typing import Any
 
 import numpy as np
 
-from morphnav.campaign.dispersions import dispersed_data, dispersed_scenario
 from morphnav.campaign.seeds import statistics_rng
 from morphnav.campaign.spec import campaign_from_dict
 from morphnav.campaign.statistics import distribution_summary, rate_summary, risk_ratio
@@ -143,6 +142,8 @@ def summarize(root: str | Path) -> tuple[dict[str, Any], Any, dict]:
         else [],
         "corrupt_run_files": [p.name for p, _ in scan.corrupt],
         "encounters": [e.name for e in camp.encounters],
+        "software": sorted({str(v) for v in cols_all["software"][keep] if v})
+        if table.num_rows else [],
         "warnings": list(camp.warnings),
         "airframe_perturbations_applied": True if camp.perturbations else None,
         "status_counts": {str(s): int(c) for s, c in zip(status, counts, strict=True)},
@@ -534,9 +535,13 @@ def _html(summary: dict, figures: dict[str, str], root: Path, u) -> str:
                f"{k.split(':', 1)[1]} (crosses: a collision or an NMAC)."}
               for k, rel in figures.items()]
     worst = []
-    for kind, lst in summary["worst"].items():
-        if lst and (kind != "separation" or applies["min_separation_m"]) and (
-                kind != "clearance" or applies["min_clearance_m"]):
+    lists = [(kind, lst) for kind, lst in summary["worst"].items()]
+    for p, entry in (summary.get("planners") or {}).items():
+        lists += [(f"{kind} ({p} planner)", lst) for kind, lst in entry.get("worst", {}).items()]
+    for kind, lst in lists:
+        base = kind.split(" ", 1)[0]
+        if lst and (base != "separation" or applies["min_separation_m"]) and (
+                base != "clearance" or applies["min_clearance_m"]):
             worst.append({"kind": kind, "rows": [
                 {"run": w["run"], "encounter": w["encounter"],
                  "status": f"{w['status']} {w['error']}".strip(),
@@ -610,7 +615,7 @@ def _write_worst(root: Path, store: RunStore, camp, summary: dict) -> None:
     ``worst/run-NNNNN-<planner>.toml`` (that planner on the same encounter)."""
     import tomli_w
 
-    from morphnav.campaign.runner import with_planner
+    from morphnav.campaign.runner import PLANNER_VARIANTS, _task_data
     from morphnav.simulation.scenario import scenario_from_dict
 
     def write(lst_by_kind, planner):
@@ -619,12 +624,10 @@ def _write_worst(root: Path, store: RunStore, camp, summary: dict) -> None:
         written = set()
         for r in runs:
             rel = f"worst/run-{r:05d}{suffix}.toml"
-            try:
-                if planner is None:
-                    sc, info = dispersed_scenario(camp, r)
-                else:
-                    data, info = dispersed_data(camp, r)
-                    sc = scenario_from_dict(with_planner(data, planner), rel)
+            try:  # the data the runner flew (its planner set with ``planners``)
+                data, info = _task_data(camp, r, "m" if planner is None
+                                        else PLANNER_VARIANTS[planner])
+                sc = scenario_from_dict(data, f"{camp.origin}: run {r}")
             except ValueError:
                 continue
             flown = "" if planner is None else f", flown by the {planner} planner"

@@ -25,8 +25,9 @@ section of the page from it:
 
 Every number is ``summary.json``'s (the figures read the stored run rows, each run's
 own measurements): the page aggregates nothing the report does not. The page states the
-date it was written and the morphnav version and git commit that wrote it (the run
-files do not record the version that flew them).
+date it was written, the morphnav version and git commit that wrote it, and those that
+flew the runs (each run row records its ``software``,
+:func:`morphnav.campaign.metrics.software_version`).
 """
 
 from __future__ import annotations
@@ -36,15 +37,14 @@ import json
 import math
 import os
 import re
-import subprocess
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-__all__ = ["write_safety_report", "safety_markdown", "software_version", "outcome_points",
-           "HMD_DRAW", "APPROACH_DRAW"]
+__all__ = ["write_safety_report", "safety_markdown", "outcome_points", "HMD_DRAW",
+           "APPROACH_DRAW"]
 
 #: The draws (``draws_json`` keys, SI) the outcome figures are drawn against.
 HMD_DRAW = "cpa.intruders[0].hmd"
@@ -52,39 +52,6 @@ APPROACH_DRAW = "cpa.intruders[0].approach_angle"
 
 _VARIANT = {"morphing": "mitigated", "apf": "apf"}
 _NMAC_H = 500 * 0.3048
-
-
-def software_version() -> dict[str, str | None]:
-    """The installed morphnav version and, from a git checkout, its commit.
-
-    Returns
-    -------
-    dict
-        ``version`` (None when not installed), ``commit`` (``git rev-parse HEAD`` of the
-        checkout holding the package, with ``+dirty`` when tracked files changed; None
-        outside a checkout).
-    """
-    from importlib.metadata import PackageNotFoundError, version
-
-    try:
-        ver = version("morphnav")
-    except PackageNotFoundError:
-        ver = None
-    here = Path(__file__).resolve().parent
-    commit = None
-    try:
-        head = subprocess.run(["git", "-C", str(here), "rev-parse", "HEAD"],
-                              capture_output=True, text=True, timeout=10)
-        if head.returncode == 0:
-            commit = head.stdout.strip()
-            dirty = subprocess.run(["git", "-C", str(here), "status", "--porcelain",
-                                    "--untracked-files=no"], capture_output=True,
-                                   text=True, timeout=10)
-            if dirty.returncode == 0 and dirty.stdout.strip():
-                commit += "+dirty"
-    except (OSError, subprocess.SubprocessError):
-        commit = None
-    return {"version": ver, "commit": commit}
 
 
 def _f(x) -> np.ndarray:
@@ -323,6 +290,7 @@ def _section(summary: dict, camp, root: Path, arms: list, figures: dict, page_di
         f"{drawn}",
         f"- planners: {planners}; avoidance off flown too: "
         f"{'yes' if 'unmitigated' in s else 'no'}",
+        f"- flown with: {', '.join(s.get('software') or []) or 'not recorded (older runs)'}",
     ]
     if s.get("lost_workers") or s.get("corrupt_run_files"):
         lines.append(f"- not counted: lost workers {s['lost_workers']}, unreadable files "
@@ -419,13 +387,15 @@ def safety_markdown(dirs: Sequence[str | Path], out: str | Path, *,
     out = Path(out)
     page_dir = out.parent
     img_dir = page_dir / "img"
+    from morphnav.campaign.metrics import software_version
+
     sw = software_version()
     date = date or _dt.datetime.now(_dt.UTC).date().isoformat()
     lines = ["# Safety results", "",
              f"Generated on {date} by `morphnav safety-report "
              f"{' '.join(str(d) for d in dirs)} --out {out}` (morphnav "
              f"{sw['version'] or 'unknown version'}, commit {sw['commit'] or 'unknown'}); do "
-             "not edit by hand. The run files do not record the version that flew them.", "",
+             "not edit by hand.", "",
              "Events: NMAC = two aircraft under 500 ft horizontally and 100 ft vertically "
              "at once; collision = inside an obstacle's surface; any = collision, NMAC or a "
              "run that did not complete. Rates carry exact (Clopper-Pearson) 95 % "

@@ -65,7 +65,7 @@ SCHEMA = pa.schema([
     ("surface_travel_rad", pa.float64()), ("throttle_travel", pa.float64()),
     ("draws_json", pa.string()),
     ("airframe_scales_json", pa.string()), ("airframe_scales_applied", pa.bool_()),
-    ("worker", pa.string()),
+    ("worker", pa.string()), ("software", pa.string()),
 ])
 
 _NAME = re.compile(r"^run-(\d+)-([mua])\.parquet$")
