@@ -327,6 +327,7 @@ class DrydenTurbulence(WindBase):
             airspeed_mps = check_finite("airspeed_mps", airspeed_mps, positive=True)
         self.airspeed_mps = airspeed_mps
         self.heading_rad = check_finite("heading_rad", heading_rad)
+        self._cs = (math.nan, 1.0, 0.0)  # (heading, cos, sin) last used by velocity
         if seed is None:
             seed = int(np.random.SeedSequence().entropy)
         if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
@@ -338,6 +339,11 @@ class DrydenTurbulence(WindBase):
             _FormingFilter(2, p.sigma_v, p.length_v),
             _FormingFilter(2, p.sigma_w, p.length_w),
         )
+        # the three outputs y = C z of the five filter states (block diagonal)
+        self._C = np.zeros((3, 5))
+        for i, (f, (a, b)) in enumerate(zip(self._filters, ((0, 1), (1, 3), (3, 5)),
+                                            strict=True)):
+            self._C[i, a:b] = f.C
         self.reset()
 
     # --- parameters -------------------------------------------------------------------
@@ -375,15 +381,36 @@ class DrydenTurbulence(WindBase):
     def reset(self) -> None:
         """Restart the generator from :attr:`seed` and draw a stationary initial state."""
         self.rng = np.random.Generator(np.random.PCG64(self.seed))
+        # [z (5: u, v2, v1, w2, w1), xi (5)]: the filter states and the draws of one step,
+        # side by side for the one product of a step (advance)
+        self._zx = np.zeros(10)
         xi = self.rng.standard_normal(5)
         f_u, f_v, f_w = self._filters
-        self._z = [f_u.P_sqrt @ xi[0:1], f_v.P_sqrt @ xi[1:3], f_w.P_sqrt @ xi[3:5]]
+        z = self._zx[0:5]
+        z[0:1] = f_u.P_sqrt @ xi[0:1]
+        z[1:3] = f_v.P_sqrt @ xi[1:3]
+        z[3:5] = f_w.P_sqrt @ xi[3:5]
+        self._step: tuple[float, np.ndarray] | None = None
+        self._uvw: np.ndarray | None = None
         self.distance_m = 0.0
 
     @property
     def uvw(self) -> np.ndarray:
         """Current turbulence (u, v, w) in the turbulence axes, m/s, shape (3,)."""
-        return np.array([float(f.C @ z) for f, z in zip(self._filters, self._z, strict=True)])
+        if self._uvw is None:  # once per state: read at every plant step, changed by advance
+            self._uvw = self._C @ self._zx[0:5]
+        return self._uvw.copy()
+
+    def _transition(self, ds: float) -> np.ndarray:
+        """``[Ad | S]`` (5, 10) of the three filters for a step of ``ds`` m (block
+        diagonal), kept until ``ds`` changes (with the airspeed: once per NMPC interval in
+        the closed loop)."""
+        if self._step is None or self._step[0] != ds:
+            M = np.zeros((5, 10))
+            for f, (a, b) in zip(self._filters, ((0, 1), (1, 3), (3, 5)), strict=True):
+                M[a:b, a:b], M[a:b, 5 + a:5 + b] = f.transition(ds)
+            self._step = (ds, M)
+        return self._step[1]
 
     def _axes(self) -> np.ndarray:
         c, s = math.cos(self.heading_rad), math.sin(self.heading_rad)
@@ -392,9 +419,14 @@ class DrydenTurbulence(WindBase):
 
     def velocity(self, t: float, position_ned: np.ndarray) -> np.ndarray:
         """Current turbulence velocity in NED, m/s (``t``, s, and position, m, unused)."""
-        # _axes() @ uvw written out: this runs at every plant step
-        u, v, w = self.uvw
-        c, s = math.cos(self.heading_rad), math.sin(self.heading_rad)
+        # _axes() @ uvw written out in floats: this runs at every plant step
+        if self._uvw is None:
+            self._uvw = self._C @ self._zx[0:5]
+        u, v, w = self._uvw.tolist()
+        h = self.heading_rad
+        if self._cs[0] != h:  # the attribute may be reassigned at any time
+            self._cs = (h, math.cos(h), math.sin(h))
+        _, c, s = self._cs
         return np.array([c * u - s * v, s * u + c * v, w])
 
     def _airspeed(self, airspeed: float | None) -> float:
@@ -420,11 +452,12 @@ class DrydenTurbulence(WindBase):
         ds = self._airspeed(airspeed) * dt
         if ds == 0.0:
             return
-        xi = self.rng.standard_normal(5)
-        parts = (xi[0:1], xi[1:3], xi[3:5])
-        for i, (f, e) in enumerate(zip(self._filters, parts, strict=True)):
-            Ad, S = f.transition(ds)
-            self._z[i] = Ad @ self._z[i] + S @ e
+        zx = self._zx
+        self.rng.standard_normal(out=zx[5:])  # the same 5 draws as standard_normal(5)
+        # z <- Ad z + S xi, the three axes in one product (equal to the per-axis products
+        # to rounding, ~1e-16 m/s: the sums are associated differently)
+        zx[0:5] = self._transition(ds) @ zx
+        self._uvw = None
         self.distance_m += ds
 
     def sample(self, n: int, dt: float, airspeed: float | None = None) -> np.ndarray:
@@ -460,21 +493,22 @@ class DrydenTurbulence(WindBase):
         for i, (f, (a0, a1)) in enumerate(zip(self._filters, cols, strict=True)):
             Ad, S = f.transition(ds)
             forcing = xi[:, a0:a1] @ S.T  # (n, order)
-            z0 = self._z[i]
+            z0 = self._zx[a0:a1].copy()
             a = Ad[0, 0]
             # first state: z_{k+1} = a z_k + f_k
             nxt0 = lfilter([1.0], [1.0, -a], forcing[:, 0], zi=[a * z0[0]])[0]
             seq0 = np.concatenate(([z0[0]], nxt0[:-1]))
             if f.order == 1:
                 out[:, i] = f.C[0] * seq0
-                self._z[i] = np.array([nxt0[-1]])
+                self._zx[a0] = nxt0[-1]
             else:
                 # second state: z1_{k+1} = a z1_k + Ad[1,0] z2_k + f1_k
                 drive = Ad[1, 0] * seq0 + forcing[:, 1]
                 nxt1 = lfilter([1.0], [1.0, -a], drive, zi=[a * z0[1]])[0]
                 seq1 = np.concatenate(([z0[1]], nxt1[:-1]))
                 out[:, i] = f.C[0] * seq0 + f.C[1] * seq1
-                self._z[i] = np.array([nxt0[-1], nxt1[-1]])
+                self._zx[a0:a1] = nxt0[-1], nxt1[-1]
+        self._uvw = None
         self.distance_m += n * ds
         return out
 
