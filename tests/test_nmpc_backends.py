@@ -1,8 +1,10 @@
 """Solver back-ends on the same problem, and what their statuses mean.
 
-- The RTI step through ``casadi.conic('hpipm')`` (default ``rti_impl="conic"``) is the step
-  of ``sqpmethod`` with one iteration (``rti_impl="sqpmethod"``), to rounding; both report
-  ``"rti"`` with the solver's own status kept in ``raw_status``.
+- The RTI step through ``casadi.conic('hpipm')`` (``rti_impl="conic"``) is the step of
+  ``sqpmethod`` with one iteration (``rti_impl="sqpmethod"``), to rounding; both report
+  ``"rti"`` with the solver's own status kept in ``raw_status``. The one-call RTI (default
+  ``rti_impl="fused"``: the QP data and hpipm generated as one C function) is the conic's
+  step to the last bit, with the same hpipm flags.
 - The converged modes (fatrop, IPOPT) agree on the solution and report ``"solved"``.
 - A step that is not finite or leaves the bounds is ``"failed: <reason>"``.
 """
@@ -15,6 +17,7 @@ import pytest
 from morphnav.control import NMPCSettings, SolverSettings
 from morphnav.control.backends import (
     FatropBackend,
+    FusedRTIBackend,
     IpoptBackend,
     RTIBackend,
     SqpRTIBackend,
@@ -34,9 +37,9 @@ def problem():
 
 def test_conic_rti_is_the_sqpmethod_step(problem):
     ctrl, prob = problem
-    assert isinstance(ctrl.backend, RTIBackend)
+    conic = RTIBackend(ctrl.ocp, SolverSettings(rti_impl="conic"))
     sqp = SqpRTIBackend(ctrl.ocp, SolverSettings(rti_impl="sqpmethod"))
-    a = ctrl.backend.solve(*prob)
+    a = conic.solve(*prob)
     b = sqp.solve(*prob)
     assert a.status == "rti" and a.success and a.raw_status == "hpipm: success"
     assert a.iterations == 1 and a.qp_iterations >= 1
@@ -46,11 +49,53 @@ def test_conic_rti_is_the_sqpmethod_step(problem):
     w0, lg0, lx0, lbw, ubw, P = prob
     other = P.copy()
     other[0:3] += np.array([[0.0], [30.0], [10.0]])      # moving points 30 m east, 10 m up
-    d = ctrl.backend.solve(w0, lg0, lx0, lbw, ubw, other)
+    d = conic.solve(w0, lg0, lx0, lbw, ubw, other)
     np.testing.assert_allclose(d.w, sqp.solve(w0, lg0, lx0, lbw, ubw, other).w, atol=1e-9)
     assert np.abs(d.w - a.w).max() > 1.0
-    c = ctrl.backend.solve(*prob)
+    c = conic.solve(*prob)
     np.testing.assert_array_equal(a.w, c.w)
+
+
+@pytest.mark.parametrize("qp_max_iter", [20, 2], ids=["converged", "iteration_limit"])
+def test_one_call_rti_is_the_conic_step_to_the_last_bit(problem, qp_max_iter):
+    """The default back-end: one compiled call per step, the same step, multipliers and
+    hpipm flag as the two-call conic, on a warm problem, a cold one (the controls held, the
+    multipliers zero) and with hpipm stopped at its iteration limit (``rti_inexact``: the
+    step is still applied, which CasADi's generated hpipm call alone would turn into an
+    evaluation error)."""
+    ctrl, prob = problem
+    assert isinstance(ctrl.backend, FusedRTIBackend)
+    s = SolverSettings(qp_max_iter=qp_max_iter)
+    fused, conic = FusedRTIBackend(ctrl.ocp, s), RTIBackend(ctrl.ocp, s)
+    w0, lg0, lx0, lbw, ubw, P = prob
+    X, U = ctrl.ocp.unpack(w0)
+    cold = (ctrl.ocp.pack(X, np.tile(U[0], (ctrl.ocp.N, 1))), lg0 * 0, lx0 * 0, lbw, ubw, P)
+    flags = set()
+    for p in (prob, cold, prob):  # a fresh back-end's first call, and calls in between
+        a, b = fused.solve(*p), conic.solve(*p)
+        assert (b.status, b.raw_status, b.qp_iterations) == (a.status, a.raw_status,
+                                                              a.qp_iterations)
+        np.testing.assert_array_equal(a.w, b.w)
+        np.testing.assert_array_equal(a.lam_g, b.lam_g)
+        np.testing.assert_array_equal(a.lam_x, b.lam_x)
+        flags.add(a.raw_status)
+    if qp_max_iter == 2:
+        assert "hpipm: max_iter" in flags
+        assert a.status == "rti_inexact" and a.success and a.qp_iterations == 2
+    else:
+        assert flags == {"hpipm: success"}
+
+
+def test_one_call_rti_falls_back_on_the_two_call_conic_when_it_cannot_be_built(
+        problem, monkeypatch):
+    from morphnav.control import backends
+
+    ctrl, prob = problem
+    monkeypatch.setattr(backends, "_QP_FAIL", "code CasADi does not generate")
+    with pytest.warns(UserWarning, match="one-call RTI unavailable.*not recognised"):
+        be = backends.make_backend(ctrl.ocp, SolverSettings())
+    assert type(be) is RTIBackend
+    np.testing.assert_array_equal(be.solve(*prob).w, ctrl.backend.solve(*prob).w)
 
 
 def test_converged_modes_agree(problem):

@@ -3,7 +3,16 @@
 A back-end takes the problem (:class:`~morphnav.control.ocp.TrackingOCP`) once and then
 solves it from a primal/dual initial guess, bounds and parameters:
 
-``RTIBackend`` (``SolverSettings(mode="rti", rti_impl="conic")``, the default)
+``FusedRTIBackend`` (``SolverSettings(mode="rti", rti_impl="fused")``, the default)
+    The real-time iteration of ``RTIBackend`` (same QP, same hpipm options, the same step
+    to the last bit) in one compiled call per step: the QP data function and CasADi's
+    hpipm interface, generated as C together (CasADi generates its hpipm interface since
+    3.6) and linked against the hpipm and BLASFEO libraries CasADi ships. hpipm's return
+    flag and iteration count are kept by the generated code for Python to read (CasADi's
+    generated interface would otherwise turn every flag but success into an evaluation
+    error, losing the step of an inexact QP). Falls back on ``RTIBackend`` with a warning
+    where that cannot be built (no hpipm headers or libraries, code not recognised).
+``RTIBackend`` (``rti_impl="conic"``)
     The real-time iteration: one Gauss-Newton SQP step with CasADi's ``hpipm``, full step.
     One compiled function (:meth:`TrackingOCP.qp_function`: generated C, built once with
     gcc and cached on disk by :func:`morphnav.dynamics.compiled.compile_function`) writes
@@ -42,8 +51,12 @@ Statuses (:attr:`SolveResult.status`; the solver's own text is kept in
 
 from __future__ import annotations
 
+import ctypes
+import re
 import time
+import warnings
 from dataclasses import dataclass
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -51,13 +64,14 @@ import numpy as np
 from morphnav.control.jitcache import jit_options
 from morphnav.control.ocp import TrackingOCP
 from morphnav.control.settings import SolverSettings
-from morphnav.dynamics.compiled import compiled_or_plain
+from morphnav.dynamics.compiled import CompilerMissing, compile_library, compiled_or_plain
 
-__all__ = ["SolveResult", "Backend", "RTIBackend", "SqpRTIBackend", "FatropBackend",
-           "IpoptBackend", "make_backend", "HPIPM_STATUS"]
+__all__ = ["SolveResult", "Backend", "FusedRTIBackend", "RTIBackend", "SqpRTIBackend",
+           "FatropBackend", "IpoptBackend", "make_backend", "HPIPM_STATUS"]
 
 #: hpipm's return flags.
 HPIPM_STATUS = {0: "success", 1: "max_iter", 2: "min_step", 3: "nan"}
+_RAW = {k: f"hpipm: {v}" for k, v in HPIPM_STATUS.items()}
 #: A step component beyond this is taken as unbounded (CasADi's hpipm interface replaces
 #: infinite bounds by 1e8).
 UNBOUNDED_STEP = 1e6
@@ -209,12 +223,7 @@ class RTIBackend(Backend):
         super().__init__(ocp, settings)
         qpf = ocp.qp_function()
         self._qp = _NnzBuffer(compiled_or_plain(qpf))
-        st = ocp.structure()
-        opts = {"N": st["N"], "nx": st["nx"], "nu": st["nu"], "ng": st["ng"],
-                "hpipm": _hpipm_options(settings), "error_on_fail": False,
-                "print_time": False, "print_problem": False}
-        self.conic = ca.conic("nmpc_qp", "hpipm",
-                              {"h": qpf.sparsity_out("h"), "a": qpf.sparsity_out("a")}, opts)
+        self.conic = _rti_conic(ocp, settings, qpf)
         # Called inside a one-node MX function. A buffer of the conic itself is wrong from
         # its second call on (CasADi 3.8's hpipm interface accumulates into its result
         # arrays and keeps per-memory state; measured: steps off by metres, zeroing the
@@ -271,18 +280,157 @@ class RTIBackend(Backend):
                                np.full(n, np.nan), False, f"failed: exception: {err}", 1,
                                time.perf_counter() - t0, f"exception: {err}")
         st = self._qp_stats()
-        flag = int(st.get("return_status", -1))
-        raw = f"hpipm: {HPIPM_STATUS.get(flag, 'unknown')}"
-        reason = _step_check(self.settings, dw, self._lbx, self._ubx)
-        if reason is None and flag in (2, 3):
-            reason = f"qp_{HPIPM_STATUS.get(flag, flag)}"
-        if reason is None:  # flag 0 (or -1: statistics unavailable) is a solved QP
-            status, ok = ("rti_inexact" if flag == 1 else "rti"), True
-        else:
-            status, ok = f"failed: {reason}", False
-        lam_a, lam_x = self._lam_a.copy(), self._lam_x.copy()
-        wall = time.perf_counter() - t0  # the whole step: copies, QP data, QP, checks
-        return SolveResult(w, lam_a, lam_x, ok, status, 1, wall, raw, int(st.get("iter_count", 0)))
+        return _rti_result(self.settings, t0, w, dw, self._lbx, self._ubx, self._lam_a,
+                           self._lam_x, int(st.get("return_status", -1)),
+                           int(st.get("iter_count", 0)))
+
+
+def _rti_result(settings, t0, w, dw, lbx, ubx, lam_a, lam_x, flag: int, qp_iter: int
+                ) -> SolveResult:
+    """The :class:`SolveResult` of an RTI step ``dw`` (``w = w0 + dw``) with hpipm's return
+    ``flag`` (-1: unknown) and iterations; ``t0`` the step's start (``perf_counter``, s)."""
+    reason = _step_check(settings, dw, lbx, ubx)
+    if reason is None and flag in (2, 3):
+        reason = f"qp_{HPIPM_STATUS[flag]}"
+    if reason is None:  # flag 0 (or -1: statistics unavailable) is a solved QP
+        status, ok = ("rti_inexact" if flag == 1 else "rti"), True
+    else:
+        status, ok = f"failed: {reason}", False
+    raw = _RAW.get(flag, "hpipm: unknown")
+    wall = time.perf_counter() - t0  # the whole step: copies, QP data, QP, checks
+    return SolveResult(w, lam_a.copy(), lam_x.copy(), ok, status, 1, wall, raw, qp_iter)
+
+
+def _hpipm_dir() -> Path:
+    """CasADi's directory holding hpipm's headers (``include/``) and libraries."""
+    d = Path(ca.__file__).parent
+    if not (d / "include" / "hpipm_d_ocp_qp_ipm.h").is_file() or not list(d.glob("libhpipm.*")):
+        raise RuntimeError(f"no hpipm headers or library in {d}")
+    return d
+
+
+def _hpipm_flags() -> list[str]:
+    """Compiler arguments for C that calls hpipm: CasADi's shipped headers and libraries."""
+    d = _hpipm_dir()
+    return [f"-I{d / 'include'}", f"-L{d}", "-lhpipm", "-lblasfeo", f"-Wl,-rpath,{d}"]
+
+
+# CasADi's generated hpipm call: every flag but success (max_iter too) is an evaluation error
+_QP_FAIL = ("  casadi_hpipm_solve(&d, arg, res, iw, w);\n"
+            "  if (d.return_status!=0) {\n    return -1;\n  }\n")
+# ... and its solver options, copied over the ones hpipm made
+_ARG_COPY = "    memcpy(&myarg, &p->hpipm_options, sizeof(struct d_ocp_qp_ipm_arg));\n"
+
+
+def _unset_arg_fields(src: str) -> list[str]:
+    """The fields of hpipm's ``d_ocp_qp_ipm_arg`` (from the header compiled against) that
+    the generated code leaves unset: CasADi 3.8 generates the options of an older hpipm, so
+    ``dual_gap_max``, ``lam0_min``, ``t0_min``, ``t0_init`` and ``update_fact_exit`` would be
+    whatever was on the stack (measured: a different step, hpipm ``min_step``, on some
+    first calls)."""
+    header = (_hpipm_dir() / "include" / "hpipm_d_ocp_qp_ipm.h").read_text()
+    body = re.search(r"struct d_ocp_qp_ipm_arg\s*\{(.*?)\};", header, re.S)
+    if body is None:
+        raise RuntimeError("hpipm's d_ocp_qp_ipm_arg not found in its header")
+    fields = re.findall(r"^\s*(?:double|int|hpipm_size_t)\s+(\w+);", body.group(1), re.M)
+    return [f for f in fields if f"p.hpipm_options.{f} =" not in src]
+
+
+def _patch_hpipm_call(name: str):
+    """A source patch for :func:`compile_library` of CasADi's generated hpipm call.
+
+    - hpipm's return flag and iteration count are kept in a static array that the
+      function ``<name>_qp_status()`` returns, and the solve completes whatever the flag
+      (the caller judges it);
+    - the solver options the generated code does not set take hpipm's defaults for the
+      mode, as in CasADi's own interface (``d_ocp_qp_ipm_arg_set_default``).
+    """
+    def patch(src: str) -> str:
+        if (src.count(_QP_FAIL) != 1 or src.count(_ARG_COPY) != 1
+                or "#include <stdlib.h>\n" not in src):
+            raise RuntimeError("CasADi's generated hpipm call not recognised")
+        src = src.replace("#include <stdlib.h>\n",
+                          "#include <stdlib.h>\nstatic int morphnav_qp_status[2];\n", 1)
+        src = src.replace(_QP_FAIL, "  casadi_hpipm_solve(&d, arg, res, iw, w);\n"
+                          "  morphnav_qp_status[0] = d.return_status;\n"
+                          "  morphnav_qp_status[1] = d.iter_count;\n")
+        keep = "".join(f"    myarg.{f} = dflt.{f};\n" for f in _unset_arg_fields(src))
+        src = src.replace(_ARG_COPY, "    d_ocp_qp_ipm_arg_set_default((enum hpipm_mode) "
+                          "p->hpipm_options.mode, &myarg);\n"
+                          "    struct d_ocp_qp_ipm_arg dflt = myarg;\n" + _ARG_COPY + keep)
+        return src + (f"\nCASADI_SYMBOL_EXPORT int* {name}_qp_status(void) "
+                      "{ return morphnav_qp_status; }\n")
+    return patch
+
+
+def _rti_conic(ocp: TrackingOCP, settings: SolverSettings, qpf: ca.Function) -> ca.Function:
+    """``casadi.conic('hpipm')`` for the QP of ``qpf`` with the OCP structure given."""
+    st = ocp.structure()
+    opts = {"N": st["N"], "nx": st["nx"], "nu": st["nu"], "ng": st["ng"],
+            "hpipm": _hpipm_options(settings), "error_on_fail": False,
+            "print_time": False, "print_problem": False}
+    return ca.conic("nmpc_qp", "hpipm", {"h": qpf.sparsity_out("h"), "a": qpf.sparsity_out("a")},
+                    opts)
+
+
+class FusedRTIBackend(Backend):
+    """The real-time iteration in one compiled call per step (see the module).
+
+    ``(w0, P, lbw, ubw) -> (dw, lam_a, lam_x, lbx, ubx)``: the Gauss-Newton QP at ``w0``
+    (:meth:`TrackingOCP.qp_function`) solved by hpipm, generated as one C function, built
+    with gcc against CasADi's hpipm and BLASFEO, cached on disk and called through
+    ``Function.buffer()``; hpipm's flag and iterations are read from the library (two
+    integers: one process calls one step at a time). The step, its checks and statuses are
+    those of :class:`RTIBackend` (tested to the last bit).
+
+    Raises
+    ------
+    RuntimeError, CompilerMissing
+        When the function cannot be built (:func:`make_backend` then uses
+        :class:`RTIBackend`).
+    """
+
+    name = "rti"
+
+    def __init__(self, ocp: TrackingOCP, settings: SolverSettings):
+        super().__init__(ocp, settings)
+        qpf = ocp.qp_function()
+        conic = _rti_conic(ocp, settings, qpf)
+        names = ["w", "p", "lbw", "ubw"]
+        sym = [ca.MX.sym(n, qpf.sparsity_in(n)) for n in names]
+        q = dict(zip(qpf.name_out(), qpf(*sym), strict=True))
+        sol = conic(**q)
+        fun = ca.Function("nmpc_rti_step", sym,
+                          [sol["x"], sol["lam_a"], sol["lam_x"], q["lbx"], q["ubx"]],
+                          names, ["dw", "lam_a", "lam_x", "lbx", "ubx"])
+        lib = compile_library(fun, patch=_patch_hpipm_call(fun.name()), flags=_hpipm_flags())
+        self._step = _NnzBuffer(ca.external(fun.name(), str(lib)))
+        status = getattr(ctypes.CDLL(str(lib)), f"{fun.name()}_qp_status")
+        status.restype = ctypes.POINTER(ctypes.c_int * 2)
+        self._status = status().contents  # the library's own array (same handle as CasADi's)
+        q_in = self._step.inputs
+        self._w_in, self._lbw_in, self._ubw_in = q_in[0], q_in[2], q_in[3]
+        self._P_in = q_in[1].reshape((ocp.n_par, ocp.N + 1), order="F")
+        assert np.shares_memory(self._P_in, q_in[1])
+        self._dw, self._lam_a, self._lam_x, self._lbx, self._ubx = self._step.outputs
+
+    def solve(self, w0, lam_g0, lam_x0, lbw, ubw, P) -> SolveResult:
+        t0 = time.perf_counter()
+        np.copyto(self._w_in, w0)
+        np.copyto(self._P_in, P)
+        np.copyto(self._lbw_in, lbw)
+        np.copyto(self._ubw_in, ubw)
+        st = self._status
+        st[0], st[1] = -1, 0
+        self._step()
+        if self._step._buf.ret() != 0:  # pragma: no cover - evaluation errors
+            n = self.ocp.n_w
+            return SolveResult(np.full(n, np.nan), np.full(self.ocp.n_g, np.nan),
+                               np.full(n, np.nan), False, "failed: exception: evaluation",
+                               1, time.perf_counter() - t0, "exception: evaluation")
+        dw = self._dw
+        return _rti_result(self.settings, t0, self._w_in + dw, dw, self._lbx, self._ubx,
+                           self._lam_a, self._lam_x, st[0], st[1])
 
 
 class SqpRTIBackend(Backend):
@@ -396,8 +544,16 @@ class IpoptBackend(_ConvergedBackend):
 
 def make_backend(ocp: TrackingOCP, settings: SolverSettings) -> Backend:
     """The back-end named by ``settings.mode`` (``rti``, ``fatrop``, ``ipopt``; for
-    ``rti``, ``settings.rti_impl`` picks :class:`RTIBackend` or :class:`SqpRTIBackend`)."""
+    ``rti``, ``settings.rti_impl`` picks :class:`FusedRTIBackend`, :class:`RTIBackend` or
+    :class:`SqpRTIBackend`)."""
     if settings.mode == "rti":
+        if settings.rti_impl == "fused":
+            try:
+                return FusedRTIBackend(ocp, settings)
+            except (RuntimeError, CompilerMissing, OSError, AttributeError) as exc:
+                warnings.warn(f"one-call RTI unavailable ({str(exc)[:200]}); using the "
+                              "two-call RTI (rti_impl='conic')", stacklevel=2)
+                return RTIBackend(ocp, settings)
         return (SqpRTIBackend if settings.rti_impl == "sqpmethod" else RTIBackend)(ocp, settings)
     cls = {"fatrop": FatropBackend, "ipopt": IpoptBackend}[settings.mode]
     return cls(ocp, settings)

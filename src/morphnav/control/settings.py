@@ -318,12 +318,15 @@ class SolverSettings:
         disk.
     rti_impl : str
         How the RTI step is computed (same QP, same hpipm options, same step):
-        ``"conic"`` (default): one compiled function returns the Gauss-Newton QP (Hessian,
-        gradient, constraint Jacobian, bounds of the step) straight into the input buffers
-        of ``casadi.conic('hpipm')``, which is called through ``Function.buffer()``: one
-        evaluation of the derivatives per step and no per-step Python/DM conversion;
-        ``"sqpmethod"``: ``casadi.nlpsol('sqpmethod')`` with ``max_iter = 1`` (evaluates the
-        Jacobian a second time at the new point, about 1 ms slower per step).
+        ``"fused"`` (default): one compiled call per step, the QP data and CasADi's hpipm
+        interface generated as C together and linked against CasADi's hpipm
+        (:class:`~morphnav.control.backends.FusedRTIBackend`; ``"conic"`` with a warning
+        where that cannot be built); ``"conic"``: one compiled function returns the
+        Gauss-Newton QP (Hessian, gradient, constraint Jacobian, bounds of the step) straight
+        into the input buffers of ``casadi.conic('hpipm')``, which is called through
+        ``Function.buffer()``, its flag read from the solver's statistics (two calls per
+        step); ``"sqpmethod"``: ``casadi.nlpsol('sqpmethod')`` with ``max_iter = 1``
+        (evaluates the Jacobian a second time at the new point, about 1 ms slower per step).
     step_bound_tol : float
         RTI: largest violation of the variable bounds (box bounds of the controls and the
         fixed initial state; same units) that a step may have and still be applied.
@@ -336,7 +339,7 @@ class SolverSettings:
     qp_tol: float = 1e-4
     qp_mode: str = "speed_abs"
     jit: bool = False
-    rti_impl: str = "conic"
+    rti_impl: str = "fused"
     step_bound_tol: float = 1e-3
 
     def __post_init__(self):
@@ -344,8 +347,9 @@ class SolverSettings:
             raise SettingsError(f"mode: 'rti', 'fatrop' or 'ipopt', got {self.mode!r}")
         if self.qp_mode not in ("speed_abs", "speed", "balance", "robust"):
             raise SettingsError(f"qp_mode: unknown hpipm mode {self.qp_mode!r}")
-        if self.rti_impl not in ("conic", "sqpmethod"):
-            raise SettingsError(f"rti_impl: 'conic' or 'sqpmethod', got {self.rti_impl!r}")
+        if self.rti_impl not in ("fused", "conic", "sqpmethod"):
+            raise SettingsError(f"rti_impl: 'fused', 'conic' or 'sqpmethod', got "
+                                f"{self.rti_impl!r}")
 
 
 @dataclass(frozen=True)

@@ -20,12 +20,13 @@ import shutil
 import subprocess
 import tempfile
 import warnings
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-__all__ = ["cache_dir", "clear_cache", "compiler_identity", "compile_function",
+__all__ = ["cache_dir", "clear_cache", "compiler_identity", "compile_function", "compile_library",
            "BufferedFunction", "CompilerMissing"]
 
 log = logging.getLogger("morphnav")
@@ -106,7 +107,9 @@ def compiler_identity() -> str:
     return _identity(_compiler())
 
 
-def compile_function(fun: ca.Function, opt: str = "-O2") -> ca.Function:
+def compile_function(fun: ca.Function, opt: str = "-O2", *,
+                     patch: Callable[[str], str] | None = None,
+                     flags: Sequence[str] = ()) -> ca.Function:
     """Generate C for ``fun``, compile it (cached) and load it as an external function.
 
     Parameters
@@ -115,12 +118,26 @@ def compile_function(fun: ca.Function, opt: str = "-O2") -> ca.Function:
         The function to compile; its name names the library.
     opt : str
         Optimisation flag passed to the compiler.
+    patch : callable, optional
+        ``patch(source) -> source``: applied to the generated C before it is hashed and
+        compiled (it may raise to refuse code it does not recognise).
+    flags : sequence of str
+        Further compiler arguments after the source (include directories, libraries to
+        link); part of the cache key.
 
     Returns
     -------
     casadi.Function
         The same function, evaluated by the compiled library.
     """
+    return ca.external(fun.name(), str(compile_library(fun, opt, patch=patch, flags=flags)))
+
+
+def compile_library(fun: ca.Function, opt: str = "-O2", *,
+                    patch: Callable[[str], str] | None = None,
+                    flags: Sequence[str] = ()) -> Path:
+    """The cached shared library of ``fun`` (compiled on a miss), as
+    :func:`compile_function` builds it; its path."""
     cc = _compiler()
     with tempfile.TemporaryDirectory() as tmp:
         cname = f"{fun.name()}.c"
@@ -128,18 +145,22 @@ def compile_function(fun: ca.Function, opt: str = "-O2") -> ca.Function:
         gen.add(fun)
         gen.generate(tmp + os.sep)
         src = Path(tmp, cname).read_text()
-        key = hashlib.sha256((src + opt + ca.__version__ + compiler_identity()).encode()
-                             ).hexdigest()[:16]
+        if patch is not None:
+            src = patch(src)
+            Path(tmp, cname).write_text(src)
+        key = hashlib.sha256((src + opt + " ".join(flags) + ca.__version__
+                              + compiler_identity()).encode()).hexdigest()[:16]
         lib = cache_dir() / f"{fun.name()}_{key}.so"
         if not lib.exists():
             log.info("compiling %s to C (first use; cached in %s)", fun.name(), lib.parent)
             part = lib.with_suffix(f".{os.getpid()}.part")
-            cmd = [cc, opt, "-fPIC", "-shared", str(Path(tmp, cname)), "-o", str(part), "-lm"]
+            cmd = [cc, opt, "-fPIC", "-shared", str(Path(tmp, cname)), *flags, "-o",
+                   str(part), "-lm"]
             res = subprocess.run(cmd, capture_output=True, text=True)
             if res.returncode != 0:
                 raise RuntimeError(f"compiling {fun.name()} failed:\n{res.stderr[-2000:]}")
             os.replace(part, lib)  # atomic: parallel workers never load a half-written file
-    return ca.external(fun.name(), str(lib))
+    return lib
 
 
 def compiled_or_plain(fun: ca.Function) -> ca.Function:
