@@ -26,6 +26,7 @@ status text is kept apart in :attr:`NMPCResult.raw_status` / :attr:`ControllerSt
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -278,17 +279,9 @@ class NMPCController:
         return ocp.pack(X, U), np.zeros(ocp.n_g), np.zeros(ocp.n_w)
 
     def _shifted_guess(self, X0):
-        ocp = self.ocp
-        X, U = ocp.unpack(self._warm.w)
-        Xs = np.vstack([X[1:], X[-1:]])
-        Us = np.vstack([U[1:], U[-1:]])
-        Xs[0] = X0
-        lg = self._warm.lam_g.reshape(ocp.N, -1)
-        lg = np.vstack([lg[1:], lg[-1:]]).ravel()
-        lx = self._warm.lam_x
-        lxX, lxU = lx[ocp.ix], lx[ocp.iu]
-        lxs = ocp.pack(np.vstack([lxX[1:], lxX[-1:]]), np.vstack([lxU[1:], lxU[-1:]]))
-        return ocp.pack(Xs, Us), lg, lxs
+        w, lg, lx = self.ocp.shifted(self._warm.w, self._warm.lam_g, self._warm.lam_x)
+        w[0:X0.size] = X0  # X0 leads the stage-wise layout
+        return w, lg, lx
 
     def _augmented(self, x):
         return np.concatenate([x, self.xw1, self.xw2, self.u_prev if self.ocp.nprev else []])
@@ -404,9 +397,10 @@ class NMPCController:
         if not np.isfinite(x).all():
             return "non_finite_state"
         lim = PLAUSIBLE
-        if (np.linalg.norm(x[0:3]) > lim["speed_factor"] * self.airframe.cruise_speed
-                or np.abs(x[3:6]).max() > lim["rate"]
-                or np.abs(x[9:12]).max() > lim["position"]):
+        u, v, w, p, q, r, *_, n, e, d = x.tolist()
+        rate = max(abs(p), abs(q), abs(r))
+        if (math.sqrt(u * u + v * v + w * w) > lim["speed_factor"] * self.airframe.cruise_speed
+                or rate > lim["rate"] or max(abs(n), abs(e), abs(d)) > lim["position"]):
             return "implausible_state"
         return None
 

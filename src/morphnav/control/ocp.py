@@ -238,6 +238,16 @@ class TrackingOCP:
         self.ix = np.array([k * stride + np.arange(nX) for k in range(N + 1)])
         self.iu = np.array([k * stride + nX + np.arange(nu) for k in range(N)])
         self.n_g = N * (nX + self.ng_stage)
+        # bounds with X0 free (set per step by bounds()), and the warm start's shift
+        self._lb = np.full(self.n_w, -np.inf)
+        self._ub = np.full(self.n_w, np.inf)
+        self._lb[self.iu] = self.lbu
+        self._ub[self.iu] = self.ubu
+        Xi, Ui = self.unpack(np.arange(self.n_w, dtype=float))
+        self.shift_w = self.pack(np.vstack([Xi[1:], Xi[-1:]]),
+                                 np.vstack([Ui[1:], Ui[-1:]])).astype(np.intp)
+        G = np.arange(self.n_g).reshape(N, -1)
+        self.shift_g = np.vstack([G[1:], G[-1:]]).ravel()
 
     def structure(self) -> dict:
         """The OCP dimensions ``N``, ``nx``, ``nu``, ``ng`` as hpipm and fatrop take them."""
@@ -258,14 +268,20 @@ class TrackingOCP:
         return w
 
     def bounds(self, X0) -> tuple[np.ndarray, np.ndarray]:
-        """Variable bounds with the initial augmented state ``X0`` fixed."""
-        lb = np.full(self.n_w, -np.inf)
-        ub = np.full(self.n_w, np.inf)
-        lb[self.iu] = self.lbu
-        ub[self.iu] = self.ubu
-        lb[self.ix[0]] = X0
-        ub[self.ix[0]] = X0
+        """Variable bounds with the initial augmented state ``X0`` fixed (new arrays)."""
+        lb, ub = self._lb.copy(), self._ub.copy()
+        lb[0:self.nX] = X0  # X0 leads the stage-wise layout
+        ub[0:self.nX] = X0
         return lb, ub
+
+    def shifted(self, w, lam_g, lam_x) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The warm start of the next step: every stage of ``w`` (and of the multipliers
+        ``lam_g`` of the constraints, ``lam_x`` of the variables) moved one stage ahead,
+        the last one repeated (new arrays; ``X0`` is then replaced by the measured state).
+
+        Attributes ``shift_w`` (n_w,) and ``shift_g`` (n_g,) are the index arrays used.
+        """
+        return w[self.shift_w], lam_g[self.shift_g], lam_x[self.shift_w]
 
     def constraint_bounds(self) -> tuple[np.ndarray, np.ndarray]:
         """Bounds of ``g``: gaps zero, rate limits ``+-rate * Ts``."""
