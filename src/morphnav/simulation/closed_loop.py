@@ -207,10 +207,6 @@ class ClosedLoop:
                 if plant_af is not None:
                     raise ValueError(f"plant_airframes: {spec.name} flies JSBSim "
                                      f"({spec.plant.aircraft}), not a morphnav airframe")
-                if spec.plant_airframe_scale:
-                    raise ValueError(f"aircraft[{i}].plant_airframe_scale: JSBSim flies "
-                                     f"this aircraft ({spec.plant.aircraft}), not a "
-                                     "morphnav airframe to scale")
                 n0, e0, h0 = spec.initial.position
                 try:
                     og = scenario.origin  # JSBSim flies where the scenario is on the globe
@@ -245,6 +241,11 @@ class ClosedLoop:
             c.mp_prev = c.mp.copy()
             self.craft.append(c)
         self.seeds = seeds
+        # the aircraft pairs (a < b, the order of SafetyLog's) and their collision radii, m
+        self._ia, self._ib = np.triu_indices(len(self.craft), 1)
+        self._radii = np.array([self.craft[a].spec.avoidance_radius
+                                + self.craft[b].spec.avoidance_radius
+                                for a, b in zip(self._ia, self._ib, strict=True)])
 
     # ------------------------------------------------------------------ helpers
     def _others_as_obstacles(self, i: int) -> list[Obstacle]:
@@ -315,8 +316,9 @@ class ClosedLoop:
             # the initial state: an aircraft may start inside an obstacle or another one
             p0 = self._positions()[None]
             clear = self._clearances(np.zeros((1, 1)), p0)
-            self.safety.observe([0.0], p0, clear)
-            event = self._collision(np.zeros(1), p0, p0, clear)[1]
+            rel = p0[:, self._ia] - p0[:, self._ib]
+            self.safety.observe([0.0], p0, clear, rel=rel)
+            event = self._collision(np.zeros(1), rel, rel, clear)[1]
             clear = None if clear is None else clear[0]
             for k in range(self.n_steps + 1):
                 if event is None:  # else: an event inside the last interval, recorded now
@@ -427,10 +429,11 @@ class ClosedLoop:
         pos[1:, :, :2] = states[:, :, 9:11]
         pos[1:, :, 2] = -states[:, :, 11]
         clear = self._clearances(times[:, None], pos[1:])
-        s_hit, event = self._collision(times, pos[:-1], pos[1:], clear)
+        rel = pos[:, self._ia] - pos[:, self._ib]  # every pair, every step: computed once
+        s_hit, event = self._collision(times, rel[:-1], rel[1:], clear)
         last = n_sub - 1 if event is None else s_hit
         self.safety.observe(times[:last + 1], pos[1:last + 2],
-                            None if clear is None else clear[:last + 1])
+                            None if clear is None else clear[:last + 1], rel=rel[1:last + 2])
         if event is not None and last < n_sub - 1:
             for i, c in enumerate(self.craft):
                 c.plant.x[:] = states[last, i]
@@ -446,26 +449,23 @@ class ClosedLoop:
             return None
         return self._fixed.signed_distance(positions, t)
 
-    def _collision(self, times, p_from, p_to, clear) -> tuple[int, Event | None]:
+    def _collision(self, times, rel_from, rel_to, clear) -> tuple[int, Event | None]:
         """The first collision among instants ``times`` (s), or ``(-1, None)``.
 
-        ``p_from``/``p_to`` (S, n_aircraft, 3) are the positions (m) at the start and end
-        of each step: two aircraft collide when their closest approach along the step
-        (linear motion) is below the sum of their radii; an aircraft collides with an
-        obstacle when its clearance ``clear`` (S, n_aircraft, n_obstacles) at the step's
-        end is negative.
+        ``rel_from``/``rel_to`` (S, n_pairs, 3) are the pairs' relative positions
+        ``p_a - p_b`` (m, pairs as ``self._ia``, ``self._ib``) at the start and end of each
+        step: two aircraft collide when their closest approach along the step (linear
+        motion) is below the sum of their radii; an aircraft collides with an obstacle when
+        its clearance ``clear`` (S, n_aircraft, n_obstacles) at the step's end is negative.
         """
         n_ac = len(self.craft)
         hit_obs = (np.zeros((len(times), n_ac), bool) if clear is None
                    else np.any(clear < 0.0, axis=2))
         pair_gap = {}
         if self.scenario.aircraft_collisions:
-            for i in range(n_ac):
-                for j in range(i + 1, n_ac):
-                    d = _closest_approach(p_from[:, i], p_to[:, i], p_from[:, j], p_to[:, j])
-                    radii = (self.craft[i].spec.avoidance_radius
-                             + self.craft[j].spec.avoidance_radius)
-                    pair_gap[i, j] = (d, d - radii)
+            for k, (i, j) in enumerate(zip(self._ia.tolist(), self._ib.tolist(), strict=True)):
+                d = _closest_approach(rel_from[:, k], rel_to[:, k])
+                pair_gap[i, j] = (d, d - self._radii[k])
         hit = hit_obs.any(axis=1)
         for gap in pair_gap.values():
             hit |= gap[1] < 0.0
@@ -545,14 +545,15 @@ def _controller_columns(last) -> dict[str, float]:
             "wind_est_east": float(w[1]), "wind_est_down": float(w[2])}
 
 
-def _closest_approach(a0, a1, b0, b1) -> np.ndarray:
-    """Smallest distances (m) of two points moving linearly from a0->a1 and b0->b1.
+def _closest_approach(rel0, rel1) -> np.ndarray:
+    """Smallest distances (m) of two points moving linearly over a step, from their
+    relative positions ``rel0 = a0 - b0`` at its start and ``rel1 = a1 - b1`` at its end.
 
-    Arrays of shape (S, 3): one segment per step. Aircraft closing at 100 m/s move 1 m per
+    Arrays of shape (S, 3): one step per row. Aircraft closing at 100 m/s move 1 m per
     plant step: checking only the sampled positions could step over a collision.
     """
-    d0 = np.asarray(a0, float) - np.asarray(b0, float)
-    dd = (np.asarray(a1, float) - np.asarray(b1, float)) - d0
+    d0 = np.asarray(rel0, float)
+    dd = np.asarray(rel1, float) - d0
     den = np.einsum("ij,ij->i", dd, dd)
     num = -np.einsum("ij,ij->i", d0, dd)
     tau = np.clip(np.divide(num, den, out=np.zeros_like(num), where=den > 0.0), 0.0, 1.0)

@@ -152,7 +152,7 @@ class SafetyLog:
         self.nmac_t = np.full(m, np.nan)
         self.steps = 0
 
-    def observe(self, t, positions, clearance=None) -> None:
+    def observe(self, t, positions, clearance=None, *, rel=None) -> None:
         """Take in a batch of instants.
 
         Parameters
@@ -163,6 +163,10 @@ class SafetyLog:
             Aircraft positions ``(N, E, H)`` at those times, m.
         clearance : array_like, shape (S, n_aircraft, n_obstacles), optional
             Signed distances to the obstacles' surfaces at those times, m.
+        rel : array_like, shape (S, n_pairs, 3), optional
+            ``positions[:, a] - positions[:, b]`` for the pairs of :attr:`pairs`, m, when
+            the caller has them already (the closed loop's collision check uses them too);
+            computed from ``positions`` when not given.
         """
         t = np.asarray(t, dtype=float).reshape(-1)
         if t.size == 0:
@@ -178,8 +182,9 @@ class SafetyLog:
             self.clearance_t[new] = t[k[new]]
         if not self.pairs:
             return
-        p = np.asarray(positions, dtype=float)
-        rel = p[:, self._ia] - p[:, self._ib]  # (S, n_pairs, 3)
+        if rel is None:
+            p = np.asarray(positions, dtype=float)
+            rel = p[:, self._ia] - p[:, self._ib]  # (S, n_pairs, 3)
         h = np.hypot(rel[..., 0], rel[..., 1])
         v = np.abs(rel[..., 2])
         dist = np.hypot(h, v)
