@@ -35,7 +35,7 @@ from morphnav.airframes.schema import Airframe
 from morphnav.control.backends import Backend, SolveResult, make_backend
 from morphnav.control.estimation import WindEstimator
 from morphnav.control.fallback import SafeFallback, sanitize_controls
-from morphnav.control.guidance import airspeed_references, stage_references
+from morphnav.control.guidance import REFERENCE_SIZE, airspeed_references, references_into
 from morphnav.control.ocp import TrackingOCP
 from morphnav.control.settings import NMPCSettings
 from morphnav.dynamics.compiled import BufferedFunction, compiled_or_plain
@@ -259,14 +259,14 @@ class NMPCController:
         if pos.shape != (N + 1, 3) or vel.shape != (N + 1, 3):
             raise ValueError(f"positions, velocities: expected shape ({N + 1}, 3), got "
                              f"{pos.shape} and {vel.shape}")
-        ref = stage_references(previous_point, pos, vel,
-                               airspeed_references(vel, v_od, wind_ned))
-        wind = np.zeros(3) if wind_ned is None else np.asarray(wind_ned, dtype=float)
-        P = np.empty((self.ocp.n_par, N + 1))
-        P[:ref.shape[1]] = ref.T
-        P[ref.shape[1]:ref.shape[1] + 3] = wind[:, None]
-        P[ref.shape[1] + 3:] = self.trim.controls[:, None]
-        return P
+        # written column by column into P's transpose (P is then column-major, as the
+        # solver's input buffer)
+        PT = np.empty((N + 1, self.ocp.n_par))
+        r = REFERENCE_SIZE
+        references_into(PT, previous_point, pos, vel, airspeed_references(vel, v_od, wind_ned))
+        PT[:, r:r + 3] = 0.0 if wind_ned is None else np.asarray(wind_ned, dtype=float)
+        PT[:, r + 3:] = self.trim.controls
+        return PT.T
 
     def _cold_guess(self, X0, P):
         # the controls applied last held over the horizon (after a reset: the initial

@@ -72,6 +72,7 @@ __all__ = [
     "REFERENCE_SIZE",
     "segment_frames",
     "stage_references",
+    "references_into",
     "airspeed_references",
     "guidance_errors",
 ]
@@ -120,25 +121,30 @@ def segment_frames(previous_point, positions, velocities) -> np.ndarray:
         module docstring.
     """
     pos = np.asarray(positions, dtype=float).reshape(-1, 3)
+    frames = np.empty((pos.shape[0], 3, 3))
+    return _frames_into(frames, previous_point, pos, velocities)
+
+
+def _frames_into(frames, previous_point, pos, velocities) -> np.ndarray:
+    """:func:`segment_frames` written into ``frames`` (K, 3, 3) (any strides); returns it."""
     seg = np.empty_like(pos)
-    seg[0] = pos[0] - np.asarray(previous_point, dtype=float).reshape(3)
+    np.subtract(pos[0], np.asarray(previous_point, dtype=float).reshape(3), out=seg[0])
     np.subtract(pos[1:], pos[:-1], out=seg[1:])
     length = np.sqrt(np.einsum("ij,ij->i", seg, seg))
-    short = length <= MIN_SEGMENT
-    if short.any():  # (rare) fall back on the velocity direction, then North
+    t = frames[:, 0]
+    if length.min() <= MIN_SEGMENT:  # (rare) fall back on the velocity direction, then North
+        short = length <= MIN_SEGMENT
         vel = np.asarray(velocities, dtype=float).reshape(-1, 3)
         vlen = np.linalg.norm(vel, axis=1)
-        t = np.where(~short[:, None], seg / np.maximum(length, 1e-300)[:, None],
-                     np.where((vlen > MIN_SEGMENT)[:, None],
-                              vel / np.maximum(vlen, 1e-300)[:, None],
-                              np.array([1.0, 0.0, 0.0])))
+        t[:] = np.where(~short[:, None], seg / np.maximum(length, 1e-300)[:, None],
+                        np.where((vlen > MIN_SEGMENT)[:, None],
+                                 vel / np.maximum(vlen, 1e-300)[:, None],
+                                 np.array([1.0, 0.0, 0.0])))
     else:
-        t = seg / length[:, None]
-    frames = np.empty((pos.shape[0], 3, 3))
-    frames[:, 0] = t
+        np.divide(seg, length[:, None], out=t)
     th = np.hypot(t[:, 0], t[:, 1])
-    vertical = th < 1e-9
-    ths = np.where(vertical, 1.0, th) if vertical.any() else th
+    vertical = th < 1e-9 if th.min() < 1e-9 else None
+    ths = th if vertical is None else np.where(vertical, 1.0, th)
     c, n = frames[:, 1], frames[:, 2]
     np.divide(-t[:, 1], ths, out=c[:, 0])
     np.divide(t[:, 0], ths, out=c[:, 1])
@@ -146,7 +152,7 @@ def segment_frames(previous_point, positions, velocities) -> np.ndarray:
     np.multiply(-t[:, 2], c[:, 1], out=n[:, 0])      # -t_H t_N / |t_h|
     np.multiply(t[:, 2], c[:, 0], out=n[:, 1])       # -t_H t_E / |t_h|
     n[:, 2] = th
-    if vertical.any():  # (not flyable) c East, n completing the frame
+    if vertical is not None:  # (not flyable) c East, n completing the frame
         c[vertical] = (0.0, 1.0, 0.0)
         n[vertical] = np.cross(c[vertical], t[vertical]) * np.sign(t[vertical, 2:3])
     return frames
@@ -175,11 +181,19 @@ def stage_references(previous_point, positions, velocities, v_od) -> np.ndarray:
     pos = np.asarray(positions, dtype=float).reshape(-1, 3)
     vel = np.asarray(velocities, dtype=float).reshape(-1, 3)
     out = np.empty((pos.shape[0], REFERENCE_SIZE))
-    out[:, 0:3] = pos
-    out[:, 3:6] = vel
-    out[:, 6:15] = segment_frames(previous_point, pos, vel).reshape(-1, 9)
-    out[:, 15] = v_od
+    references_into(out, previous_point, pos, vel, v_od)
     return out
+
+
+def references_into(out, previous_point, positions, velocities, v_od) -> None:
+    """:func:`stage_references` written into ``out`` (K, >= REFERENCE_SIZE), columns
+    ``0:REFERENCE_SIZE`` (any strides: the controller writes its parameter matrix so)."""
+    out[:, 0:3] = positions
+    out[:, 3:6] = velocities
+    frames = out[:, 6:15]
+    frames.shape = (-1, 3, 3)  # a view (setting the shape refuses to copy)
+    _frames_into(frames, previous_point, positions, velocities)
+    out[:, 15] = v_od
 
 
 def airspeed_references(velocities, v_od: float, wind_ned=None) -> np.ndarray:
