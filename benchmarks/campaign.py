@@ -8,8 +8,21 @@ worker before the clock starts). Also reports each worker's peak resident memory
 checks that the two summaries are identical.
 
     python benchmarks/campaign.py [--json] [--runs 16] [--campaign FILE]
+    python benchmarks/campaign.py --encounters [--json] [--runs 8] [--repeat 5]
 
 Target (issue 6): at least 1.8x the runs per minute with 2 workers on a 2-core machine.
+
+``--encounters`` (issue 12, throughput of two-aircraft encounters): the campaign is
+``campaigns/encounters-cooperative.toml`` with 20 s runs (CPA 14-18 s in) and no
+unmitigated twins (``encounters_per_min_1``, ``encounters_per_min_2``); then the head-on
+encounter of ``campaigns/head-on-crossing.toml`` (two aircraft, mutual avoidance, 20 s) is
+flown in-process after a warm-up, ``--repeat`` times: ``encounter_wall_s`` is the median
+wall time of ``ClosedLoop.run()`` (controllers kept, as campaign workers keep them), with
+the run's own split (``timing_s``: planner, NMPC, plant). The same encounter is flown with
+the two-call NMPC step (``rti_impl="conic"``, the path before the one-call step) in the same
+session for a baseline (``encounter_wall_s_conic``); the wall time measured before this
+work (at 448ecdd, quiet machine: 1.24 s, NMPC 0.50 s, plant 0.19 s, planner 0.53 s) is
+printed as a fixed reference. Target: 0.35 s.
 """
 
 from __future__ import annotations
@@ -56,13 +69,120 @@ def measure(camp, workers: int, out: Path) -> dict:
             "summary": json.dumps(summary, sort_keys=True).replace(str(out), "DIR")}
 
 
+#: The head-on encounter before issue 12's work (448ecdd, 2026-12-15, quiet 2-core machine,
+#: cProfile): ClosedLoop.run() wall and its timing_s split, s.
+BEFORE = {"encounter_wall_s": 1.24, "planner": 0.53, "nmpc": 0.50, "plant": 0.19}
+#: The campaign and overrides of ``--encounters``: 20 s two-aircraft encounters, no twins.
+ENCOUNTERS = ("encounters-cooperative.toml",
+              ["compare_unmitigated=false", "base.timing.duration=20 s",
+               "cpa.intruders[0].time_to_cpa.low=14 s", "cpa.intruders[0].time_to_cpa.high=18 s"])
+TARGET_WALL_S = 0.35
+
+
+def _controllers(rti_impl: str):
+    """A controller factory keeping one controller per aircraft (as campaign workers do),
+    with the NMPC's RTI step computed by ``rti_impl``."""
+    from dataclasses import replace
+
+    from morphnav.control import NMPCController
+    from morphnav.simulation.closed_loop import default_controller
+
+    kept: dict = {}
+
+    def factory(airframe, spec, nmpc_step):
+        if spec.name not in kept:
+            base = default_controller(airframe, spec, nmpc_step)
+            settings = replace(base.settings,
+                               solver=replace(base.settings.solver, rti_impl=rti_impl))
+            kept[spec.name] = NMPCController(airframe, settings, model=base.model)
+        return kept[spec.name]
+
+    return factory
+
+
+def encounter_wall(repeat: int, rti_impl: str = "fused") -> dict:
+    """Median wall (s) of the head-on encounter's ``ClosedLoop.run()`` over ``repeat``
+    runs after one warm-up, and the medians of its ``timing_s`` parts (s)."""
+    import numpy as np
+
+    from morphnav.campaign import load_campaign
+    from morphnav.simulation.closed_loop import ClosedLoop
+
+    camp = load_campaign(ROOT / "campaigns" / "head-on-crossing.toml", runs=1)
+    sc = camp.encounters[0].scenario
+    factory = _controllers(rti_impl)
+    ClosedLoop(sc, controller_factory=factory).run()  # warm-up
+    walls, parts = [], {"planner": [], "nmpc": [], "plant": []}
+    for _ in range(repeat):
+        rec = ClosedLoop(sc, controller_factory=factory).run()
+        walls.append(rec.timing["total"])
+        for k, v in parts.items():
+            v.append(rec.timing[k])
+    return {"wall_s": float(np.median(walls)),
+            "timing_s": {k: float(np.median(v)) for k, v in parts.items()},
+            "status": rec.status}
+
+
+def encounters(args) -> dict:
+    """The ``--encounters`` measurement (see the module docstring)."""
+    from morphnav.campaign import load_campaign
+
+    name, sets = ENCOUNTERS
+    camp = load_campaign(ROOT / "campaigns" / name, runs=args.runs, overrides=sets)
+    with tempfile.TemporaryDirectory(prefix="morphnav-bench-") as tmp:
+        one = measure(camp, 1, Path(tmp) / "w1")
+        two = measure(camp, 2, Path(tmp) / "w2")
+    new = encounter_wall(args.repeat, "fused")
+    old = encounter_wall(args.repeat, "conic")
+    return {
+        "campaign": camp.name, "runs": args.runs, "cores": os.cpu_count(),
+        "encounters_per_min_1": one["runs_per_min"], "encounters_per_min_2": two["runs_per_min"],
+        "identical_summaries": one["summary"] == two["summary"],
+        "encounter_wall_s": new["wall_s"], "timing_s": new["timing_s"],
+        "encounter_status": new["status"],
+        "encounter_wall_s_conic": old["wall_s"], "timing_s_conic": old["timing_s"],
+        "before_448ecdd": BEFORE, "target_wall_s": TARGET_WALL_S,
+    }
+
+
+def _print_encounters(out: dict) -> None:
+    t, tc, b = out["timing_s"], out["timing_s_conic"], out["before_448ecdd"]
+    print(f"{out['campaign']} (20 s, no twins), {out['runs']} runs, {out['cores']} cores")
+    print(f"  1 worker : {out['encounters_per_min_1']:7.1f} encounters/min")
+    print(f"  2 workers: {out['encounters_per_min_2']:7.1f} encounters/min; summaries "
+          f"identical: {out['identical_summaries']}")
+    print("head-on encounter (2 aircraft, 20 s), ClosedLoop.run() wall, median:")
+    print(f"  now                 : {out['encounter_wall_s']:.3f} s  (planner {t['planner']:.3f}"
+          f", NMPC {t['nmpc']:.3f}, plant {t['plant']:.3f})  target {out['target_wall_s']} s")
+    print(f"  two-call NMPC, now  : {out['encounter_wall_s_conic']:.3f} s  (planner "
+          f"{tc['planner']:.3f}, NMPC {tc['nmpc']:.3f}, plant {tc['plant']:.3f})  "
+          "[baseline of the NMPC step, same session]")
+    print(f"  before (448ecdd)    : {b['encounter_wall_s']:.2f} s  (planner {b['planner']:.2f}, "
+          f"NMPC {b['nmpc']:.2f}, plant {b['plant']:.2f})  [measured 2026-12-15, quiet "
+          "machine, not this session]")
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true", help="print one JSON object")
-    ap.add_argument("--runs", type=int, default=16)
+    ap.add_argument("--runs", type=int, default=None,
+                    help="campaign runs (default 16; 8 with --encounters)")
     ap.add_argument("--campaign", default=str(ROOT / "campaigns" / "single-obstacle.toml"))
+    ap.add_argument("--encounters", action="store_true",
+                    help="two-aircraft encounter throughput (issue 12) instead")
+    ap.add_argument("--repeat", type=int, default=5,
+                    help="--encounters: in-process runs of the head-on encounter")
     args = ap.parse_args(argv)
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+    if args.encounters:
+        args.runs = args.runs or 8
+        out = encounters(args)
+        if args.json:
+            print(json.dumps(out))
+        else:
+            _print_encounters(out)
+        return 0
+    args.runs = args.runs or 16
     from morphnav.campaign import load_campaign
 
     camp = load_campaign(args.campaign, runs=args.runs)
