@@ -90,17 +90,19 @@ def test_same_seed_same_run_other_seed_other_run():
 
 @pytest.fixture(scope="module")
 def head_on():
-    def fly(mutual):
-        craft = [aircraft("north-bound", 0.0, mutual_avoidance=mutual),
-                 aircraft("south-bound", 1200.0, heading=180.0, mutual_avoidance=mutual)]
+    def fly(mutual, resolution=False):
+        extra = {"resolution": {"enabled": resolution}}
+        craft = [aircraft("north-bound", 0.0, mutual_avoidance=mutual, **extra),
+                 aircraft("south-bound", 1200.0, heading=180.0, mutual_avoidance=mutual,
+                          **extra)]
         rec = run_scenario(scenario(20, craft))
         return rec, compute_metrics(rec)
 
-    return fly(False), fly(True)
+    return fly(False), fly(True), fly(True, resolution=True)
 
 
 def test_head_on_without_mutual_avoidance_collides(head_on):
-    (rec, m), _ = head_on
+    (rec, m), _, _ = head_on
     assert rec.status == "collision"
     assert "north-bound and south-bound" in rec.event.detail
     # they meet where the closing speed puts them: 1200 m / (2 x 51.4 m/s)
@@ -108,7 +110,8 @@ def test_head_on_without_mutual_avoidance_collides(head_on):
 
 
 def test_head_on_with_mutual_avoidance_keeps_them_apart(head_on):
-    _, (rec, m) = head_on
+    # the morphing field alone (no vertical resolution)
+    _, (rec, m), _ = head_on
     assert rec.status == "completed"
     pair = m["pairs"][0]
     # each sees the other as a moving obstacle with sigma sized from the closure speed
@@ -194,3 +197,15 @@ def test_moving_points_that_run_away_are_reanchored_and_counted():
     assert m["aircraft"][0]["reanchor_count"] >= 1
     assert gap.max() <= REANCHOR_DISTANCE + 15.0  # one NMPC step of growth past it
     assert np.min(gap[1:][np.diff(gap) < -100]) < 20.0  # the drop: put back at the aircraft
+
+
+def test_head_on_with_the_vertical_resolution_passes_above_and_below(head_on):
+    # given the same head-on, both aircraft also resolving vertically
+    _, (_, alone), (rec, m) = head_on
+    assert rec.status == "completed"
+    pair = m["pairs"][0]
+    # then they pass one above the other, the gap at least 1.5 x the NMAC's 100 ft
+    assert pair["vertical_at_cpa_m"] > 1.5 * 100 * 0.3048
+    # and far closer to their tracks than the field alone sends them
+    for a, b in zip(m["aircraft"], alone["aircraft"], strict=True):
+        assert a["max_cross_track_m"] < 0.25 * b["max_cross_track_m"]

@@ -3,14 +3,16 @@
 import pytest
 
 from morphnav.campaign.dispersions import dispersed_scenario
-from morphnav.campaign.metrics import NMAC_HORIZONTAL, run_metrics
+from morphnav.campaign.metrics import NMAC_HORIZONTAL, NMAC_VERTICAL, run_metrics
 from morphnav.campaign.spec import campaign_from_dict
 from morphnav.simulation.closed_loop import ClosedLoop
 
 
-def head_on(lookahead: str, role: str = "equipped"):
-    """Two Meridians at 100 kt, co-altitude, exactly head-on, 18 s (1.85 km) from CPA."""
-    ac = {"initial": {"position": ["0 ft", "0 ft", "1500 ft"], "airspeed": "100 kt"},
+def head_on(lookahead: str, role: str = "equipped", resolution: bool = False):
+    """Two Meridians at 100 kt, co-altitude, exactly head-on, 18 s (1.85 km) from CPA;
+    the morphing field alone unless ``resolution`` (the coordinated vertical one)."""
+    ac = {"resolution": {"enabled": resolution},
+          "initial": {"position": ["0 ft", "0 ft", "1500 ft"], "airspeed": "100 kt"},
           "planner": {"v_od": "100 kt", "phi_max": "45 deg", "gamma_max": "8 deg"},
           "mutual_avoidance": True, "avoidance_lookahead": lookahead,
           "trajectories": [{"point": ["0 ft", "0 ft", "1500 ft"], "heading": "0 deg",
@@ -28,7 +30,8 @@ def head_on(lookahead: str, role: str = "equipped"):
 
 @pytest.mark.parametrize("role", ["equipped", "uncoordinated"])
 def test_a_200_kt_head_on_is_resolved_outside_500_ft_with_the_radius_sized_from_closure(role):
-    # given the fixed 300 m avoidance radius of before (no look-ahead): an NMAC, both
+    # given the morphing field alone (no vertical resolution)
+    # and the fixed 300 m avoidance radius of before (no look-ahead): an NMAC, both
     # aircraft pass about 110 m apart (measured: 112 m plain field, 101 m coordinated)
     old = head_on("0 s", role)
     assert old["nmac"] and old["min_horizontal_m"] < NMAC_HORIZONTAL
@@ -37,3 +40,13 @@ def test_a_200_kt_head_on_is_resolved_outside_500_ft_with_the_radius_sized_from_
     # then no NMAC, no collision, and both sides still avoided (not one alone)
     assert new["status"] == "completed" and not new["nmac"] and not new["collision"]
     assert new["horizontal_at_cpa_m"] > 1.5 * NMAC_HORIZONTAL
+
+
+def test_the_vertical_resolution_resolves_the_head_on_the_small_radius_let_through():
+    # given the head-on that the field alone with a 300 m radius lets into an NMAC
+    # when both aircraft also resolve vertically (opposite senses, the tie broken by name)
+    m = head_on("0 s", "equipped", resolution=True)
+    # then no NMAC: they pass with the 200 ft gap, nearly on their tracks
+    assert m["status"] == "completed" and not m["nmac"] and not m["collision"]
+    assert m["vertical_at_cpa_m"] > 1.5 * NMAC_VERTICAL
+    assert m["horizontal_at_cpa_m"] < NMAC_HORIZONTAL

@@ -43,7 +43,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["Senses", "resolution_senses", "oriented_obstacle", "TIE_DISTANCE"]
+__all__ = ["Senses", "resolution_senses", "oriented_obstacle", "TIE_DISTANCE",
+           "VerticalResolution"]
 
 #: Predicted miss distance (m) below which a sense is a tie and the tie rules decide.
 TIE_DISTANCE = 1.0
@@ -186,3 +187,141 @@ def oriented_obstacle(position, velocity, mp, mp_v, senses: Senses
     if delta * senses.keep_v <= 0.0:
         PH -= delta - max(abs(delta), 1e-3) * senses.keep_v
     return np.array([PN, PE, PH]), V
+
+
+class VerticalResolution:
+    """A coordinated vertical resolution manoeuvre, per aircraft (a TCAS-like layer).
+
+    The morphing field resolves an aircraft by going around it over hundreds of metres;
+    an NMAC is avoided far more cheaply by vertical separation (100 ft against 500 ft). Each
+    planning step, for every other aircraft, from :func:`resolution_senses` (the same
+    geometry both aircraft see, so the senses are opposite):
+
+    * a **conflict starts** when the range is closing, the time to horizontal CPA is at most
+      ``lookahead`` and the predicted horizontal miss is under ``horizontal_miss``, and the
+      vertical gap at CPA, were the own aircraft to hold its height, would be under
+      ``vertical_miss``. Its sense is then locked (never reversed): the own aircraft moves
+      away from the other's predicted height (``-keep_v``);
+    * while in conflict, the moving points climb or descend at ``rate`` until that gap
+      reaches ``vertical_miss``, then hold their height;
+    * a conflict **ends** when the aircraft are diverging and farther apart horizontally
+      than ``horizontal_miss``; the trajectory field then brings the moving points back to
+      the track.
+
+    With several conflicts: when all those still short of the gap want one sense, the
+    aircraft goes as far as the largest needs; when they want both (an aircraft between
+    one above and one below), it holds its height and lets the outer ones open the gaps.
+    :attr:`serving` names the conflicts the manoeuvre resolves (locked in its sense, or
+    already separated). Both
+    aircraft of a coordinated pair manoeuvre; against a non-cooperative intruder the own
+    aircraft achieves the gap alone (the prediction uses the intruder's measured vertical
+    rate). Units: m, m/s, s.
+
+    Parameters
+    ----------
+    own_id : str
+        The own aircraft's identity (breaks vertical ties, see :func:`resolution_senses`).
+    vertical_miss : float
+        Vertical gap at CPA to achieve, m (> 0).
+    rate : float
+        Climb or descent rate of the manoeuvre, m/s (> 0).
+    lookahead : float
+        Longest time to CPA a conflict is declared at, s (> 0).
+    horizontal_miss : float
+        Predicted horizontal miss under which the aircraft are in conflict, m (> 0).
+    """
+
+    def __init__(self, own_id: str, vertical_miss: float, rate: float, lookahead: float,
+                 horizontal_miss: float):
+        for name, value in (("vertical_miss", vertical_miss), ("rate", rate),
+                            ("lookahead", lookahead), ("horizontal_miss", horizontal_miss)):
+            if not (math.isfinite(value) and value > 0.0):
+                raise ValueError(f"{name}: must be positive and finite, got {value!r}")
+        self.own_id = own_id
+        self.vertical_miss = float(vertical_miss)
+        self.rate = float(rate)
+        self.lookahead = float(lookahead)
+        self.horizontal_miss = float(horizontal_miss)
+        self.locked: dict[str, int] = {}  # other id -> own sense (+1 climb, -1 descend)
+        self.serving: set[str] = set()  # the conflicts the current manoeuvre resolves
+
+    def reset(self) -> None:
+        """Forget every conflict."""
+        self.locked.clear()
+        self.serving.clear()
+
+    def update(self, p_own, v_own, others) -> tuple[int, float] | None:
+        """Advance the conflicts and return the manoeuvre, or None when there is none.
+
+        Parameters
+        ----------
+        p_own, v_own : array_like, shape (3,)
+            Own position (N, E, H), m, and ground velocity, m/s.
+        others : iterable of (str, array_like, array_like)
+            Each other aircraft's identity, position (m) and ground velocity (m/s).
+
+        Returns
+        -------
+        (sense, needed) or None
+            ``sense`` +1 climb / -1 descend and ``needed`` (m, >= 0) the height still to
+            gain in that sense (0: hold the height).
+        """
+        conflicts = []  # (time to CPA, own sense, height needed, other id)
+        p_own = np.asarray(p_own, dtype=float)
+        for oid, p, v in others:
+            s = resolution_senses(p_own, v_own, p, v, self.own_id, oid)
+            p = np.asarray(p, dtype=float)
+            range_h = math.hypot(float(p[0] - p_own[0]), float(p[1] - p_own[1]))
+            # the gap at CPA if the own aircraft held its height from now
+            mv_hold = float(p[2] - p_own[2]) + float(v[2]) * s.t_cpa
+            sense = self.locked.get(oid)
+            if sense is not None and s.diverging and range_h > self.horizontal_miss:
+                del self.locked[oid]
+                continue
+            if sense is None:
+                if (s.diverging or s.t_cpa > self.lookahead
+                        or s.miss_h > self.horizontal_miss):
+                    continue
+                # the side the other is on now (exactly opposite for the pair, and never
+                # an altitude crossing); the predicted side, then identities, on a tie
+                r_v = float(p[2] - p_own[2])
+                sense = (-1 if r_v > 0.0 else 1) if abs(r_v) >= TIE_DISTANCE else -s.keep_v
+                if self.vertical_miss + sense * mv_hold <= 0.0:
+                    continue  # already separated vertically with height held
+                self.locked[oid] = sense
+            needed = max(0.0, self.vertical_miss + sense * mv_hold)
+            conflicts.append((s.t_cpa if not s.diverging else math.inf, sense, needed, oid))
+        if not conflicts:
+            self.serving = set()
+            return None
+        urgent = min(conflicts)[1]
+        open_senses = {c[1] for c in conflicts if c[2] > 0.0}
+        if len(open_senses) > 1:
+            # between two aircraft (one above, one below): hold the height and let the
+            # outer ones open the gaps; a move towards either would close one
+            self.serving = {c[3] for c in conflicts if c[2] == 0.0}
+            return urgent, 0.0
+        sense = open_senses.pop() if open_senses else urgent
+        self.serving = {c[3] for c in conflicts if c[1] == sense or c[2] == 0.0}
+        return sense, max(c[2] for c in conflicts if c[1] == sense)
+
+    def shape(self, positions: np.ndarray, velocities: np.ndarray, dt: float,
+              manoeuvre: tuple[int, float]) -> None:
+        """Overwrite a plan's heights with the manoeuvre, in place.
+
+        Parameters
+        ----------
+        positions, velocities : ndarray, shape (n + 1, 3)
+            The plan from the moving point (row 0) on, (N, E, H) m and m/s.
+        dt : float
+            Planning step, s.
+        manoeuvre : (int, float)
+            From :meth:`update`.
+        """
+        sense, needed = manoeuvre
+        k = np.arange(positions.shape[0], dtype=float)
+        climbed = np.minimum(self.rate * dt * k, needed)
+        positions[:, 2] = positions[0, 2] + sense * climbed
+        # the rate flown from each point to the next
+        nxt = np.minimum(self.rate * dt * (k + 1), needed)
+        velocities[:, 2] = sense * (nxt - climbed) / dt

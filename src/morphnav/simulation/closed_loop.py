@@ -39,7 +39,11 @@ from morphnav.dynamics.jsbsim_plant import JSBSimError, JSBSimPlant, LocalFrame
 from morphnav.dynamics.signals import INPUTS, IY, STATES
 from morphnav.navigation import Obstacle, ObstacleSet
 from morphnav.navigation.apf import ApfPlanner
-from morphnav.navigation.coordination import oriented_obstacle, resolution_senses
+from morphnav.navigation.coordination import (
+    VerticalResolution,
+    oriented_obstacle,
+    resolution_senses,
+)
 from morphnav.navigation.planner import MovingPointPlanner
 from morphnav.simulation.build import (
     TrackRule,
@@ -124,6 +128,7 @@ class _Craft:
     seen: list = field(default_factory=list)
     outputs: object = None
     y_now: np.ndarray | None = None
+    resolution: VerticalResolution | None = None
 
     def y(self) -> np.ndarray:
         """The model outputs (signals.OUTPUTS) at the plant's state, controls and wind."""
@@ -239,6 +244,13 @@ class ClosedLoop:
                        None, None, None, seen=seen, outputs=BufferedFunction(outputs))
             c.mp, c.mp_v = c.position_neh(), c.velocity_neh(pl.v_od)
             c.mp_prev = c.mp.copy()
+            rs = spec.resolution
+            if (spec.mutual_avoidance and spec.coordinated and rs.enabled
+                    and len(scenario.aircraft) > 1):
+                c.resolution = VerticalResolution(
+                    spec.name, rs.vertical_miss,
+                    min(rs.rate, 0.9 * pl.v_od * math.sin(pl.gamma_max)),
+                    rs.lookahead, rs.horizontal_miss)
             self.craft.append(c)
         self.seeds = seeds
         # the aircraft pairs (a < b, the order of SafetyLog's) and their collision radii, m
@@ -251,35 +263,51 @@ class ClosedLoop:
     def _others_as_obstacles(self, i: int) -> list[Obstacle]:
         """The other aircraft as moving obstacles for aircraft ``i``'s planner: predicted
         along their ground velocity, and, when ``i`` coordinates, seen on the side the
-        coordination rule passes them (:mod:`morphnav.navigation.coordination`)."""
+        coordination rule passes them (:mod:`morphnav.navigation.coordination`). An
+        aircraft that ``i``'s vertical manoeuvre resolves is left out: sent around it as
+        well, the aircraft banks too hard to climb (measured: 40 m below its moving
+        points at 60 deg of bank, and an NMAC). Others stay in the field (with three or
+        more aircraft, a conflict locked in the other sense)."""
         me = self.craft[i]
         coordinate = me.spec.coordinated
+        resolving = me.resolution.serving if me.resolution is not None else set()
         p_own, v_own = me.position_neh(), me.velocity_neh()
         out = []
         for j, c in enumerate(self.craft):
-            if j == i:
+            if j == i or c.spec.name in resolving:
                 continue
             p, v = c.position_neh(), c.velocity_neh()
             # sigma sized from the closure speed (at least the other's own safety radius)
             r = c.spec.avoidance_radius
             closure = float(np.linalg.norm(v - v_own))
             safety = max(c.spec.avoidance_safety, me.spec.avoidance_lookahead * closure / r)
+            # with the vertical resolution, the field's lateral layer ends at its gap: the
+            # aircraft is not sent around an aircraft it passes above or below
+            safety_lon = safety if me.resolution is None else me.resolution.vertical_miss / r
             if coordinate:
                 senses = resolution_senses(p_own, v_own, p, v, me.spec.name, c.spec.name)
                 p, v = oriented_obstacle(p, v, me.mp, me.mp_v, senses)
             out.append(Obstacle.aircraft(
-                p, v, r, safety_lat=safety, safety_lon=safety,
+                p, v, r, safety_lat=safety, safety_lon=safety_lon,
                 pct_lat=0.5, name=c.spec.name))
         return out
 
     def _plan(self, i: int, c: _Craft, t: float, replan: bool) -> None:
         n = c.spec.controller.horizon
         if replan or c.positions is None:
+            act = None
+            if c.resolution is not None:  # first: it decides who the field still sees
+                others = [(o.spec.name, o.position_neh(), o.velocity_neh())
+                          for o in self.craft if o is not c]
+                act = c.resolution.update(c.position_neh(), c.velocity_neh(), others)
             if c.spec.mutual_avoidance and len(self.craft) > 1:
                 c.planner.set_moving(self._others_as_obstacles(i))  # seen: packed once
             plan = c.planner.plan(c.mp, c.mp_v, t0=t, n=n, commit=self.plan_every)
             c.positions = np.vstack([c.mp, plan.positions])
             c.velocities = np.vstack([c.mp_v, plan.velocities])
+            if act is not None:
+                c.resolution.shape(c.positions, c.velocities,
+                                   self.scenario.timing.planning_step, act)
             keep = self.scenario.outputs.plan_snapshots
             if keep and len(c.plans) < keep:
                 c.plans.append((t, c.positions.copy()))

@@ -279,6 +279,28 @@ class Controller(_Strict):
                 "moving points") = math.radians(60)
 
 
+class Resolution(_Strict):
+    """Coordinated vertical resolution against other aircraft (mutual_avoidance, coordinated).
+
+    A TCAS-like layer on the morphing field: see
+    :class:`morphnav.navigation.coordination.VerticalResolution`.
+    """
+
+    enabled: Annotated[bool, Field(description="climb or descend away from another "
+                                   "aircraft in conflict (false: the morphing field "
+                                   "alone)")] = True
+    vertical_miss: Q("length", gt=0, le=1000, doc="vertical gap at CPA to achieve (the "
+                     "NMAC's 100 ft, doubled)") = 200 * 0.3048
+    rate: Q("speed", gt=0, le=50, doc="climb or descent rate of the manoeuvre (at most "
+            "0.9 v_od sin(gamma_max) is flown)") = 1000 * 0.3048 / 60
+    lookahead: Q("time", gt=0, le=120, doc="longest time to CPA a conflict is declared "
+                 "at") = 30.0
+    horizontal_miss: Q("length", gt=0, le=10000, doc="predicted horizontal miss under "
+                       "which two aircraft are in conflict (the NMAC's 500 ft, doubled); "
+                       "the conflict ends when they diverge farther apart than "
+                       "this") = 1000 * 0.3048
+
+
 class PlantSpec(_Strict):
     """The plant that flies the aircraft (the truth model): morphnav's own or JSBSim.
 
@@ -330,6 +352,9 @@ class Aircraft(_Strict):
                            "aircraft's avoidance radius is at least this time of closure, "
                            "sigma = max(avoidance_safety * avoidance_radius, lookahead * "
                            "|v_own - v_other|), so a fast closure is seen early enough") = 7.0
+    resolution: Annotated[Resolution, Field(description="coordinated vertical resolution "
+                                            "against other aircraft (with mutual_avoidance "
+                                            "and coordinated)")] = Resolution()
     avoidance_radius: Q("length", gt=0, doc="physical radius of this aircraft as seen by "
                         "the others (collisions between aircraft use it)") = 5.0
     avoidance_safety: Annotated[float, Field(gt=0, le=1000, allow_inf_nan=False,
