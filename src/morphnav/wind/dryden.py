@@ -406,9 +406,23 @@ class DrydenTurbulence(WindBase):
         diagonal), kept until ``ds`` changes (with the airspeed: once per NMPC interval in
         the closed loop)."""
         if self._step is None or self._step[0] != ds:
+            # _FormingFilter.transition of the three filters, written out: the first-order
+            # one in floats (its 1x1 eigenvector is 1), the two second-order ones with one
+            # stacked eigh (the same numbers as one eigh each)
+            f_u, f_v, f_w = self._filters
             M = np.zeros((5, 10))
-            for f, (a, b) in zip(self._filters, ((0, 1), (1, 3), (3, 5)), strict=True):
-                M[a:b, a:b], M[a:b, 5 + a:5 + b] = f.transition(ds)
+            a, p = math.exp(-(ds / f_u.length)), float(f_u.P[0, 0])
+            M[0, 0], M[0, 5] = a, math.sqrt(max(p - (a * p) * a, 0.0))
+            Q = np.empty((2, 2, 2))
+            for k, f in enumerate((f_v, f_w)):
+                r = ds / f.length
+                Ad = math.exp(-r) * (np.eye(2) + f.N * r)
+                Qd = f.P - Ad @ f.P @ Ad.T
+                Q[k] = 0.5 * (Qd + Qd.T)
+                M[1 + 2 * k:3 + 2 * k, 1 + 2 * k:3 + 2 * k] = Ad
+            lam, vec = np.linalg.eigh(Q)
+            S = vec * np.sqrt(np.clip(lam, 0.0, None))[:, None, :]
+            M[1:3, 6:8], M[3:5, 8:10] = S[0], S[1]
             self._step = (ds, M)
         return self._step[1]
 
