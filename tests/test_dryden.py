@@ -229,6 +229,26 @@ def test_sample_equals_stepping():
     assert d.distance_m == pytest.approx(500 * 0.02 * 35.0)
 
 
+def test_velocities_of_an_interval_are_the_per_step_calls_to_the_last_bit():
+    # given two copies of one turbulence, a heading and airspeeds that change between
+    # intervals (0 m/s freezes it)
+    a = DrydenTurbulence(120.0, intensity="moderate", seed=7, heading_rad=0.4)
+    b = DrydenTurbulence(120.0, intensity="moderate", seed=7, heading_rad=0.4)
+    rng = np.random.default_rng(2)
+    for k in range(60):
+        va = 0.0 if k % 9 == 4 else 45.0 + 10.0 * rng.random()
+        n = int(rng.integers(1, 12))
+        # when one flies n steps by velocity + advance, the other by one velocities call
+        per_step = []
+        for _ in range(n):
+            per_step.append(a.velocity(0.0, np.zeros(3)))
+            a.advance(0.01, np.zeros(3), va)
+        # then the velocities and the state left are the same numbers
+        np.testing.assert_array_equal(b.velocities(n, 0.01, va), per_step)
+        np.testing.assert_array_equal(b.velocity(0.0, np.zeros(3)), a.velocity(0.0, None))
+        assert b.distance_m == a.distance_m
+
+
 def test_zero_airspeed_freezes_state():
     d = DrydenTurbulence(60.0, seed=3)
     v = d.velocity(0.0, np.zeros(3))

@@ -55,6 +55,7 @@ from morphnav.simulation.build import (
 from morphnav.simulation.preflight import Prepared, preflight
 from morphnav.simulation.record import COLUMNS, Event, RunRecord, SafetyLog
 from morphnav.simulation.scenario import Scenario
+from morphnav.wind import ConstantWind, DrydenTurbulence, WindSum
 
 __all__ = ["ClosedLoop", "run_scenario", "REANCHOR_DISTANCE", "envelope_violation", "PLANNERS"]
 
@@ -449,6 +450,14 @@ class ClosedLoop:
             # turbulence is frozen in the air mass: it advances by the true airspeed, held
             # over the NMPC interval (the body velocity minus the wind in body axes)
             va = float(c.y()[IY["airspeed"]])
+            held = _interval_winds(c.wind, n_sub, dt, va)
+            if held is not None:  # the wind does not depend on where the aircraft flies
+                for s in range(n_sub):
+                    p.wind[:] = held[s]
+                    p.advance()
+                    states[s, i] = p.x
+                winds[:, i] = held
+                continue
             for s in range(n_sub):
                 p.wind[:] = c.wind.velocity(t + s * dt, p.x[9:12])
                 p.advance()
@@ -555,6 +564,26 @@ class ClosedLoop:
                 vals[s.name] = float(v)
             for name in COLUMNS:
                 rows[name].append(vals[name])
+
+
+def _interval_winds(wind, n: int, dt: float, airspeed: float) -> np.ndarray | None:
+    """The wind (N, E, D), m/s, at each of ``n`` plant steps of ``dt`` (s) at the held
+    ``airspeed`` (m/s), when it does not depend on where the aircraft flies: constant wind
+    and Dryden turbulence (:meth:`DrydenTurbulence.velocities`, its state advanced by the
+    ``n`` steps), alone or summed. The same numbers as ``velocity`` then ``advance`` at
+    every step; None for any other model (fronts, or models of other types), which the
+    loop then evaluates at every step at the aircraft."""
+    comps = wind.components if type(wind) is WindSum else [wind]
+    if not all(type(w) in (ConstantWind, DrydenTurbulence) for w in comps):
+        return None
+    vals = [w.velocities(n, dt, airspeed) if type(w) is DrydenTurbulence
+            else np.broadcast_to(w.vector, (n, 3)) for w in comps]
+    if type(wind) is not WindSum:
+        return np.array(vals[0])
+    out = np.zeros((n, 3))
+    for v in vals:  # in WindSum.velocity's order
+        out = out + v
+    return out
 
 
 def _controller_columns(last) -> dict[str, float]:

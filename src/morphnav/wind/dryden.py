@@ -474,6 +474,57 @@ class DrydenTurbulence(WindBase):
         self._uvw = None
         self.distance_m += ds
 
+    def velocities(self, n: int, dt: float, airspeed: float | None) -> np.ndarray:
+        """The NED velocities of ``n`` steps of ``dt`` at one airspeed, advancing the state.
+
+        Row ``k`` is what :meth:`velocity` returns before the ``k``-th of ``n`` calls of
+        ``advance(dt, ., airspeed)``; the state is left as those calls leave it. The same
+        numbers to the last bit (the same draws, products and rotation), with one draw and
+        no per-step call overhead: for a caller that holds the airspeed over several steps
+        (the closed loop, over an NMPC interval).
+
+        Parameters
+        ----------
+        n : int
+            Steps (>= 1).
+        dt : float
+            Time step, s (>= 0).
+        airspeed : float or None
+            Airspeed during the steps, m/s (>= 0); None uses :attr:`airspeed_mps`.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, 3)
+            Turbulence velocities (N, E, D), m/s.
+        """
+        dt = check_finite("dt", dt, nonnegative=True)
+        ds = self._airspeed(airspeed) * dt
+        uvw = np.empty((n, 3))
+        if self._uvw is None:
+            self._uvw = self._C @ self._zx[0:5]
+        uvw[0] = self._uvw
+        if ds != 0.0:
+            zx, M, C = self._zx, self._transition(ds), self._C
+            xi = self.rng.standard_normal((n, 5))  # the draws of n advance() calls, in order
+            for k in range(n):
+                zx[5:] = xi[k]
+                zx[0:5] = M @ zx
+                if k + 1 < n:
+                    uvw[k + 1] = C @ zx[0:5]
+                self.distance_m += ds
+            self._uvw = None
+        else:
+            uvw[1:] = uvw[0]
+        h = self.heading_rad
+        if self._cs[0] != h:
+            self._cs = (h, math.cos(h), math.sin(h))
+        _, c, s = self._cs
+        out = np.empty((n, 3))
+        out[:, 0] = c * uvw[:, 0] - s * uvw[:, 1]
+        out[:, 1] = s * uvw[:, 0] + c * uvw[:, 1]
+        out[:, 2] = uvw[:, 2]
+        return out
+
     def sample(self, n: int, dt: float, airspeed: float | None = None) -> np.ndarray:
         """Generate ``n`` samples fast; same numbers as ``velocity`` + ``advance``.
 
