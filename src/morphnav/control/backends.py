@@ -6,8 +6,8 @@ solves it from a primal/dual initial guess, bounds and parameters:
 ``FusedRTIBackend`` (``SolverSettings(mode="rti", rti_impl="fused")``, the default)
     The real-time iteration of ``RTIBackend`` (same QP, same hpipm options, the same step
     to the last bit) in one compiled call per step: the QP data function and CasADi's
-    hpipm interface, generated as C together (CasADi generates its hpipm interface since
-    3.6) and linked against the hpipm and BLASFEO libraries CasADi ships. hpipm's return
+    hpipm interface, generated as C together (CasADi 3.8 generates C for its hpipm
+    interface) and linked against the hpipm and BLASFEO libraries CasADi ships. hpipm's return
     flag and iteration count are kept by the generated code for Python to read (CasADi's
     generated interface would otherwise turn every flag but success into an evaluation
     error, losing the step of an inexact QP). Falls back on ``RTIBackend`` with a warning
