@@ -238,18 +238,23 @@ def _scalar_par(row: tuple[float, ...], k_lat: float, tan_gamma: float) -> tuple
             pct_lon, il_lon, s_lon, -1.0 / (s_lon * s_lon), rmin_lon / EPS_SPEED2, rmin_lon)
 
 
-def _scalar_sum(pars, S, pN, pE, pH, c, s, vh, vH, C, best, sa, sc, sh, i0):
-    """The field of obstacles on Python floats, summed onto running totals.
+def _scalar_sum(pars, S, pN, pE, pH, c, s, vh, vH, i0=0):
+    """The combined field of obstacles at one moving point, on Python floats.
 
     ``pars`` holds one :func:`_scalar_par` tuple per obstacle, ``S`` its state
     ``(PN, PE, PH, VN, VE, VH)`` (m, m/s). The moving point is ``pN, pE, pH`` (m), its
     heading ``(c, s)`` = (cos, sin), horizontal speed ``vh`` and vertical speed ``vH``
-    (m/s). ``C, best`` (largest cost so far and its index) and ``sa, sc, sh`` (the
-    cost-weighted direction sum so far in the heading frame: along, cross, up) are
-    carried on; the obstacles are numbered from ``i0``. A plane outside its band (or off)
-    is skipped: it contributes exactly zero either way. Returns the updated
-    ``C, best, sa, sc, sh``.
+    (m/s); the obstacles are numbered from ``i0``. A plane outside its band (or off) is
+    skipped: it contributes exactly zero either way.
+
+    Returns
+    -------
+    C, best, sa, sc, sh
+        The largest cost and its obstacle's index, and the cost-weighted direction sum
+        ``sum_i cost_i a_i`` in the heading frame (along, cross, up; not normalised).
     """
+    C, best = 0.0, 0
+    sa = sc = sh = 0.0
     sqrt, exp, copysign = math.sqrt, math.exp, math.copysign
     tiny, sqrt_tiny, expmin, floor = _TINY, _SQRT_TINY, _EXPMIN, _FLOOR
     i = i0
@@ -524,8 +529,7 @@ class FastField:
         if self.scalar:
             if isinstance(S, np.ndarray):
                 S = S[0:6].T.tolist()
-            C, best, sa, sc, sh = _scalar_sum(self._pars, S, pN, pE, pH, c, s, vh, vH,
-                                              0.0, 0, 0.0, 0.0, 0.0, 0)
+            C, best, sa, sc, sh = _scalar_sum(self._pars, S, pN, pE, pH, c, s, vh, vH)
             if C == 0.0:
                 return 0.0, 0.0, 0.0, 0.0, 0
             return C, c * sa - s * sc, s * sa + c * sc, sh, best
@@ -537,7 +541,7 @@ class FastField:
         if not self.moving:
             return out
         Cm, best, sa, sc, sh = _scalar_sum(self._mpar, Sm, pN, pE, pH, c, s, vh, vH,
-                                           0.0, 0, 0.0, 0.0, 0.0, self.n)
+                                           self.n)
         C, sN, sE, sH, i = out
         if Cm > C:
             C, i = Cm, best

@@ -178,7 +178,9 @@ class MovingPointPlanner:
     Parameters
     ----------
     obstacles : ObstacleSet or sequence of Obstacle
-        Packed once (an :class:`ObstacleSet` is built if needed).
+        The fixed obstacles, packed once (an :class:`ObstacleSet` is built if needed).
+        Obstacles that change at every plan (other aircraft) are given to
+        :meth:`set_moving` instead, so that only they are packed again.
     trajectory : StraightTrack, TurningTrack or callable
         The track, or a rule ``rule(position (3,)) -> track`` evaluated at each
         moving point (e.g. :func:`~morphnav.navigation.trajectory.switch_on_north`).
