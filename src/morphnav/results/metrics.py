@@ -301,6 +301,13 @@ def track_deviation(cross_track, vertical_track) -> dict[str, float | None]:
             "max_vertical_track_m": amax(vertical_track)}
 
 
+def _on_track(cross_track, vertical_track, tolerance: float) -> np.ndarray:
+    """Samples with both track errors (m) below ``tolerance`` (m); False for NaN."""
+    c = np.abs(np.asarray(cross_track, dtype=float))
+    v = np.abs(np.asarray(vertical_track, dtype=float))
+    return (c < tolerance) & (v < tolerance)
+
+
 def back_on_track_time(t, cross_track, vertical_track,
                        tolerance: float = ON_TRACK_TOLERANCE) -> float | None:
     """Time (s) from which both track errors stay below ``tolerance`` (m) to the end.
@@ -324,10 +331,7 @@ def back_on_track_time(t, cross_track, vertical_track,
     t = np.asarray(t, dtype=float).reshape(-1)
     if t.size == 0:
         return None
-    c = np.abs(np.asarray(cross_track, dtype=float))
-    v = np.abs(np.asarray(vertical_track, dtype=float))
-    inside = (c < tolerance) & (v < tolerance)  # False for NaN
-    out = np.flatnonzero(~inside)
+    out = np.flatnonzero(~_on_track(cross_track, vertical_track, tolerance))
     if out.size == 0:
         return float(t[0])
     last = int(out[-1])
@@ -378,9 +382,7 @@ def off_track_time(t, cross_track, vertical_track,
     t = np.asarray(t, dtype=float).reshape(-1)
     if t.size == 0:
         return None
-    c = np.abs(np.asarray(cross_track, dtype=float))
-    v = np.abs(np.asarray(vertical_track, dtype=float))
-    off = ~((c < tolerance) & (v < tolerance))  # NaN counts as off
+    off = ~_on_track(cross_track, vertical_track, tolerance)
     return float(np.sum(np.diff(t) * off[:-1]))
 
 
