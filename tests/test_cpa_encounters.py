@@ -11,6 +11,7 @@ from morphnav.campaign.dispersions import dispersed_scenario
 from morphnav.campaign.encounters import cpa_tracks
 from morphnav.campaign.spec import CampaignError, campaign_from_dict, load_campaign
 from morphnav.simulation.build import build_tracks
+from morphnav.simulation.record import NMAC_HORIZONTAL, NMAC_VERTICAL
 
 ROOT = Path(__file__).resolve().parents[1]
 KT, FPM = 0.514444, 0.3048 / 60
@@ -165,7 +166,15 @@ def test_bad_cpa_tables_name_the_field_and_the_rule():
 @pytest.mark.parametrize("name", ["cooperative", "intruder", "multi"])
 def test_shipped_encounter_sets_load(name):
     camp = load_campaign(ROOT / "campaigns" / f"encounters-{name}.toml", check_runs=False)
-    assert camp.spec.compare_unmitigated and camp.runs >= 500
+    assert camp.runs >= 500
+    # the risk ratio needs the unmitigated twins; the cooperative set's encounters are all
+    # NMACs unmitigated by construction (HMD and VMD inside the NMAC cylinder)
+    assert camp.spec.compare_unmitigated == (name != "cooperative")
+    if name == "cooperative":
+        for i in range(30):
+            draws = dispersed_scenario(camp, i)[1]["draws"]
+            assert abs(draws["cpa.intruders[0].hmd"]) <= NMAC_HORIZONTAL
+            assert abs(draws["cpa.intruders[0].vmd"]) <= NMAC_VERTICAL
     n = {len(dispersed_scenario(camp, i)[0].aircraft) for i in range(30)}
     roles = {a.mutual_avoidance for i in range(5) for a in dispersed_scenario(camp, i)[0].aircraft}
     if name == "multi":
