@@ -18,11 +18,12 @@ unmitigated twins (``encounters_per_min_1``, ``encounters_per_min_2``); then the
 encounter of ``campaigns/head-on-crossing.toml`` (two aircraft, mutual avoidance, 20 s) is
 flown in-process after a warm-up, ``--repeat`` times: ``encounter_wall_s`` is the median
 wall time of ``ClosedLoop.run()`` (controllers kept, as campaign workers keep them), with
-the run's own split (``timing_s``: planner, NMPC, plant). The same encounter is flown with
-the two-call NMPC step (``rti_impl="conic"``, the path before the one-call step) in the same
-session for a baseline (``encounter_wall_s_conic``); the wall time measured before this
-work (at 448ecdd, quiet machine: 1.24 s, NMPC 0.50 s, plant 0.19 s, planner 0.53 s) is
-printed as a fixed reference. Target: 0.35 s.
+the run's own split (``timing_s``: planner, NMPC, plant) and its CPU time
+(``encounter_cpu_s``). The same encounter is flown with the two-call NMPC step
+(``rti_impl="conic"``, the path before the one-call step) in the same session, run for run
+alternating with the default, for a baseline (``encounter_wall_s_conic``); the wall time
+measured before this work (at 448ecdd, quiet machine: 1.24 s, NMPC 0.50 s, plant 0.19 s,
+planner 0.53 s) is printed as a fixed reference. Target: 0.35 s.
 """
 
 from __future__ import annotations
@@ -100,9 +101,14 @@ def _controllers(rti_impl: str):
     return factory
 
 
-def encounter_wall(repeat: int, rti_impl: str = "fused") -> dict:
-    """Median wall (s) of the head-on encounter's ``ClosedLoop.run()`` over ``repeat``
-    runs after one warm-up, and the medians of its ``timing_s`` parts (s)."""
+def encounter_walls(repeat: int, impls=("fused", "conic")) -> dict:
+    """Per NMPC step implementation: the median wall (s) of the head-on encounter's
+    ``ClosedLoop.run()`` over ``repeat`` runs after one warm-up each, the medians of its
+    ``timing_s`` parts (s) and of the run's CPU time (s, ``process_time``: less sensitive
+    to other processes on a shared machine). The implementations alternate run by run, so
+    that a change of load hits them alike."""
+    import time
+
     import numpy as np
 
     from morphnav.campaign import load_campaign
@@ -110,17 +116,25 @@ def encounter_wall(repeat: int, rti_impl: str = "fused") -> dict:
 
     camp = load_campaign(ROOT / "campaigns" / "head-on-crossing.toml", runs=1)
     sc = camp.encounters[0].scenario
-    factory = _controllers(rti_impl)
-    ClosedLoop(sc, controller_factory=factory).run()  # warm-up
-    walls, parts = [], {"planner": [], "nmpc": [], "plant": []}
+    factories = {impl: _controllers(impl) for impl in impls}
+    for f in factories.values():
+        ClosedLoop(sc, controller_factory=f).run()  # warm-up
+    got = {impl: {"wall": [], "cpu": [], "planner": [], "nmpc": [], "plant": []}
+           for impl in impls}
     for _ in range(repeat):
-        rec = ClosedLoop(sc, controller_factory=factory).run()
-        walls.append(rec.timing["total"])
-        for k, v in parts.items():
-            v.append(rec.timing[k])
-    return {"wall_s": float(np.median(walls)),
-            "timing_s": {k: float(np.median(v)) for k, v in parts.items()},
-            "status": rec.status}
+        for impl, f in factories.items():
+            loop = ClosedLoop(sc, controller_factory=f)
+            c0 = time.process_time()
+            rec = loop.run()
+            g = got[impl]
+            g["cpu"].append(time.process_time() - c0)
+            g["wall"].append(rec.timing["total"])
+            for k in ("planner", "nmpc", "plant"):
+                g[k].append(rec.timing[k])
+            g["status"] = rec.status
+    return {impl: {"wall_s": float(np.median(g["wall"])), "cpu_s": float(np.median(g["cpu"])),
+                   "timing_s": {k: float(np.median(g[k])) for k in ("planner", "nmpc", "plant")},
+                   "status": g["status"]} for impl, g in got.items()}
 
 
 def encounters(args) -> dict:
@@ -132,15 +146,16 @@ def encounters(args) -> dict:
     with tempfile.TemporaryDirectory(prefix="morphnav-bench-") as tmp:
         one = measure(camp, 1, Path(tmp) / "w1")
         two = measure(camp, 2, Path(tmp) / "w2")
-    new = encounter_wall(args.repeat, "fused")
-    old = encounter_wall(args.repeat, "conic")
+    walls = encounter_walls(args.repeat)
+    new, old = walls["fused"], walls["conic"]
     return {
         "campaign": camp.name, "runs": args.runs, "cores": os.cpu_count(),
         "encounters_per_min_1": one["runs_per_min"], "encounters_per_min_2": two["runs_per_min"],
         "identical_summaries": one["summary"] == two["summary"],
         "encounter_wall_s": new["wall_s"], "timing_s": new["timing_s"],
-        "encounter_status": new["status"],
+        "encounter_cpu_s": new["cpu_s"], "encounter_status": new["status"],
         "encounter_wall_s_conic": old["wall_s"], "timing_s_conic": old["timing_s"],
+        "encounter_cpu_s_conic": old["cpu_s"],
         "before_448ecdd": BEFORE, "target_wall_s": TARGET_WALL_S,
     }
 
@@ -153,10 +168,12 @@ def _print_encounters(out: dict) -> None:
           f"identical: {out['identical_summaries']}")
     print("head-on encounter (2 aircraft, 20 s), ClosedLoop.run() wall, median:")
     print(f"  now                 : {out['encounter_wall_s']:.3f} s  (planner {t['planner']:.3f}"
-          f", NMPC {t['nmpc']:.3f}, plant {t['plant']:.3f})  target {out['target_wall_s']} s")
+          f", NMPC {t['nmpc']:.3f}, plant {t['plant']:.3f}; CPU {out['encounter_cpu_s']:.3f} s)"
+          f"  target {out['target_wall_s']} s")
     print(f"  two-call NMPC, now  : {out['encounter_wall_s_conic']:.3f} s  (planner "
-          f"{tc['planner']:.3f}, NMPC {tc['nmpc']:.3f}, plant {tc['plant']:.3f})  "
-          "[baseline of the NMPC step, same session]")
+          f"{tc['planner']:.3f}, NMPC {tc['nmpc']:.3f}, plant {tc['plant']:.3f}; CPU "
+          f"{out['encounter_cpu_s_conic']:.3f} s)  [baseline of the NMPC step, same session, "
+          "runs alternating]")
     print(f"  before (448ecdd)    : {b['encounter_wall_s']:.2f} s  (planner {b['planner']:.2f}, "
           f"NMPC {b['nmpc']:.2f}, plant {b['plant']:.2f})  [measured 2026-12-15, quiet "
           "machine, not this session]")
