@@ -538,7 +538,7 @@ def robustness(scenarios: Annotated[list[Path], typer.Argument(help="scenario TO
     from morphnav.results.robustness import write_robustness
 
     window = _quantity(steady_window, "time", "--steady-window")
-    loaded = [(_load(p), p.read_text()) for p in scenarios]
+    loaded = [(_load(p).scenario, p.read_text()) for p in scenarios]
     out_dir = _out(out_dir, "robustness")
     for key, p in _guard(write_robustness, loaded, out_dir, steady_window=window).items():
         out.print(f"{key}: {p}")
