@@ -86,3 +86,25 @@ def test_sum_validation():
         WindSum([])
     with pytest.raises(ValueError, match=r"components\[1\]"):
         WindSum([ConstantWind(), "not a wind"])
+
+
+def test_a_sums_interval_velocities_are_its_step_by_step_velocities():
+    # given constant wind plus two seeded turbulences, and a copy of the same
+    def make():
+        return (ConstantWind(3.0, -2.0, 0.5)
+                + DrydenTurbulence(150.0, seed=4, airspeed_mps=50.0)
+                + DrydenTurbulence(150.0, seed=5, airspeed_mps=50.0))
+
+    a, b = make(), make()
+    p = np.array([0.0, 0.0, -150.0])
+    per_step = []
+    for _ in range(7):
+        per_step.append(a.velocity(0.0, p))
+        a.advance(0.01, p, 50.0)
+    # when the interval's winds are asked at once: the same numbers to the last bit
+    np.testing.assert_array_equal(b.velocities(7, 0.01, 50.0), np.array(per_step))
+    # and a sum holding a position-dependent wind (a front) has none, advancing nothing
+    c = make() + WindFront(0.0, np.zeros(3), np.array([5.0, 0.0, 0.0]), 100.0, 50.0, 0.0)
+    assert c.velocities(3, 0.01, 50.0) is None
+    # (before the front the sum is the fresh turbulence's: no state was advanced)
+    np.testing.assert_array_equal(c.velocity(0.0, p), make().velocity(0.0, p))

@@ -55,7 +55,6 @@ from morphnav.simulation.build import (
 from morphnav.simulation.preflight import Prepared, preflight
 from morphnav.simulation.record import COLUMNS, Event, RunRecord, SafetyLog
 from morphnav.simulation.scenario import Scenario
-from morphnav.wind import ConstantWind, DrydenTurbulence, WindSum
 
 __all__ = ["ClosedLoop", "run_scenario", "REANCHOR_DISTANCE", "envelope_violation", "PLANNERS"]
 
@@ -254,6 +253,7 @@ class ClosedLoop:
                     rs.lookahead, rs.horizontal_miss)
             self.craft.append(c)
         self.seeds = seeds
+        self._mutual = len(self.craft) > 1 and any(c.spec.mutual_avoidance for c in self.craft)
         # the aircraft pairs (a < b, the order of SafetyLog's) and their collision radii, m
         self._ia, self._ib = np.triu_indices(len(self.craft), 1)
         self._radii = np.array([self.craft[a].spec.avoidance_radius
@@ -261,23 +261,24 @@ class ClosedLoop:
                                 for a, b in zip(self._ia, self._ib, strict=True)])
 
     # ------------------------------------------------------------------ helpers
-    def _others_as_obstacles(self, i: int) -> list[Obstacle]:
+    def _others_as_obstacles(self, i: int, states: list) -> list[Obstacle]:
         """The other aircraft as moving obstacles for aircraft ``i``'s planner: predicted
         along their ground velocity, and, when ``i`` coordinates, seen on the side the
         coordination rule passes them (:mod:`morphnav.navigation.coordination`). An
         aircraft that ``i``'s vertical manoeuvre resolves is left out: sent around it as
         well, the aircraft banks too hard to climb (measured: 40 m below its moving
         points at 60 deg of bank, and an NMAC). Others stay in the field (with three or
-        more aircraft, a conflict locked in the other sense)."""
+        more aircraft, a conflict locked in the other sense). ``states``: every aircraft's
+        ``(name, position (m), ground velocity (m/s))`` at this step."""
         me = self.craft[i]
         coordinate = me.spec.coordinated
         resolving = me.resolution.serving if me.resolution is not None else set()
-        p_own, v_own = me.position_neh(), me.velocity_neh()
+        _, p_own, v_own = states[i]
         out = []
         for j, c in enumerate(self.craft):
             if j == i or c.spec.name in resolving:
                 continue
-            p, v = c.position_neh(), c.velocity_neh()
+            _, p, v = states[j]
             # sigma sized from the closure speed (at least the other's own safety radius)
             r = c.spec.avoidance_radius
             closure = float(np.linalg.norm(v - v_own))
@@ -293,16 +294,15 @@ class ClosedLoop:
                 pct_lat=0.5, name=c.spec.name))
         return out
 
-    def _plan(self, i: int, c: _Craft, t: float, replan: bool) -> None:
+    def _plan(self, i: int, c: _Craft, t: float, replan: bool, states: list | None) -> None:
         n = c.spec.controller.horizon
         if replan or c.positions is None:
             act = None
             if c.resolution is not None:  # first: it decides who the field still sees
-                others = [(o.spec.name, o.position_neh(), o.velocity_neh())
-                          for o in self.craft if o is not c]
-                act = c.resolution.update(c.position_neh(), c.velocity_neh(), others)
+                _, p_own, v_own = states[i]
+                act = c.resolution.update(p_own, v_own, states[:i] + states[i + 1:])
             if c.spec.mutual_avoidance and len(self.craft) > 1:
-                c.planner.set_moving(self._others_as_obstacles(i))  # seen: packed once
+                c.planner.set_moving(self._others_as_obstacles(i, states))  # seen: once
             plan = c.planner.plan(c.mp, c.mp_v, t0=t, n=n, commit=self.plan_every)
             c.positions = np.vstack([c.mp, plan.positions])
             c.velocities = np.vstack([c.mp_v, plan.velocities])
@@ -405,10 +405,13 @@ class ClosedLoop:
     def _control(self, k: int, t: float, timing: dict) -> None:
         """Plan and solve the NMPC of every aircraft at NMPC step ``k`` (time ``t``, s)."""
         replan = k % self.plan_every == 0
+        t0 = time.perf_counter()
+        # what each aircraft sees of the others, once per step (a model evaluation each)
+        states = ([(o.spec.name, o.position_neh(), o.velocity_neh()) for o in self.craft]
+                  if self._mutual else None)
         for i, c in enumerate(self.craft):
-            t0 = time.perf_counter()
             self._reanchor(c)
-            self._plan(i, c, t, replan)
+            self._plan(i, c, t, replan, states)
             t1 = time.perf_counter()
             wind = (c.wind.velocity(t, c.plant.x[9:12])
                     if c.spec.controller.wind_known else None)
@@ -417,6 +420,7 @@ class ClosedLoop:
             c.u = np.asarray(c.last.u, dtype=float)
             timing["planner"] += t1 - t0
             timing["nmpc"] += time.perf_counter() - t1
+            t0 = time.perf_counter()
 
     def _positions(self) -> np.ndarray:
         """Every aircraft's position ``(N, E, H)``, m, shape (n_aircraft, 3)."""
@@ -450,8 +454,11 @@ class ClosedLoop:
             # turbulence is frozen in the air mass: it advances by the true airspeed, held
             # over the NMPC interval (the body velocity minus the wind in body axes)
             va = float(c.y()[IY["airspeed"]])
-            held = _interval_winds(c.wind, n_sub, dt, va)
-            if held is not None:  # the wind does not depend on where the aircraft flies
+            # a wind that does not depend on where the aircraft flies (constant, Dryden,
+            # their sums): the interval's at once, the same numbers as step by step
+            many = getattr(c.wind, "velocities", None)
+            held = None if many is None else many(n_sub, dt, va)
+            if held is not None:
                 for s in range(n_sub):
                     p.wind[:] = held[s]
                     p.advance()
@@ -564,26 +571,6 @@ class ClosedLoop:
                 vals[s.name] = float(v)
             for name in COLUMNS:
                 rows[name].append(vals[name])
-
-
-def _interval_winds(wind, n: int, dt: float, airspeed: float) -> np.ndarray | None:
-    """The wind (N, E, D), m/s, at each of ``n`` plant steps of ``dt`` (s) at the held
-    ``airspeed`` (m/s), when it does not depend on where the aircraft flies: constant wind
-    and Dryden turbulence (:meth:`DrydenTurbulence.velocities`, its state advanced by the
-    ``n`` steps), alone or summed. The same numbers as ``velocity`` then ``advance`` at
-    every step; None for any other model (fronts, or models of other types), which the
-    loop then evaluates at every step at the aircraft."""
-    comps = wind.components if type(wind) is WindSum else [wind]
-    if not all(type(w) in (ConstantWind, DrydenTurbulence) for w in comps):
-        return None
-    vals = [w.velocities(n, dt, airspeed) if type(w) is DrydenTurbulence
-            else np.broadcast_to(w.vector, (n, 3)) for w in comps]
-    if type(wind) is not WindSum:
-        return np.array(vals[0])
-    out = np.zeros((n, 3))
-    for v in vals:  # in WindSum.velocity's order
-        out = out + v
-    return out
 
 
 def _controller_columns(last) -> dict[str, float]:

@@ -80,6 +80,23 @@ class WindSum(WindBase):
                 out += np.array([c.velocity(t, row) for row in p])
         return out
 
+    def velocities(self, n: int, dt: float, airspeed: float | None) -> np.ndarray | None:
+        """Sum of the components' ``velocities`` (N, E, D), m/s, over ``n`` steps of ``dt``
+        (s) at ``airspeed`` (m/s), advancing them; None, advancing nothing, when a
+        component has no ``velocities`` (its wind depends on where the aircraft flies).
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, 3), or None
+        """
+        many = [getattr(c, "velocities", None) for c in self.components]
+        if any(m is None for m in many):
+            return None
+        out = np.zeros((n, 3))
+        for m in many:  # in velocity's order
+            out = out + m(n, dt, airspeed)
+        return out
+
     def advance(self, dt: float, position_ned: np.ndarray, airspeed: float) -> None:
         """Advance every component by ``dt`` (s) at position (m) and airspeed (m/s)."""
         check_finite("dt", dt, nonnegative=True)

@@ -58,6 +58,18 @@ class ConstantWind(WindBase):
         """Wind velocity, m/s (N, E, D), independent of ``t`` (s) and position (m)."""
         return self.vector.copy()
 
+    def velocities(self, n: int, dt: float, airspeed: float | None) -> np.ndarray:
+        """The velocity (N, E, D), m/s, at each of ``n`` steps of ``dt`` (s): the same.
+
+        The interface of :meth:`DrydenTurbulence.velocities` (``airspeed``, m/s, unused):
+        a wind that does not depend on where the aircraft flies.
+
+        Returns
+        -------
+        numpy.ndarray, shape (n, 3)
+        """
+        return np.tile(self.vector, (n, 1))
+
     def velocity_many(self, t: float, positions_ned: np.ndarray) -> np.ndarray:
         """Wind velocity at many positions.
 
