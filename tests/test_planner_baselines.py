@@ -10,6 +10,7 @@ from morphnav.campaign.spec import CampaignError, campaign_from_dict
 from morphnav.campaign.store import VARIANTS, RunStore
 from morphnav.navigation.apf import ApfPlanner
 from morphnav.navigation.planner import MovingPointPlanner
+from morphnav.navigation.velocity_obstacle import VelocityObstaclePlanner
 from morphnav.simulation.closed_loop import ClosedLoop
 from morphnav.simulation.scenario import scenario_from_dict
 
@@ -47,6 +48,18 @@ def test_every_run_is_flown_by_each_planner_on_the_same_encounter():
     # and the closed loop builds the planner the scenario selects
     assert isinstance(ClosedLoop(sa).craft[0].planner, ApfPlanner)
     assert isinstance(ClosedLoop(sm).craft[0].planner, MovingPointPlanner)
+
+
+def test_the_velocity_obstacle_is_a_third_arm_on_the_same_encounters():
+    camp = campaign(planners=["morphing", "apf", "vo"])
+    assert variant_codes(camp) == ["m", "u", "a", "v"]
+    m, _ = _task_data(camp, 1, "m")
+    v, _ = _task_data(camp, 1, "v")
+    assert {k: x for k, x in m.items() if k != "aircraft"} == \
+        {k: x for k, x in v.items() if k != "aircraft"}
+    assert isinstance(ClosedLoop(scenario_from_dict(v)).craft[0].planner,
+                      VelocityObstaclePlanner)
+    assert VARIANTS["v"] == "vo"
 
 
 def test_planners_must_name_the_mitigated_one():

@@ -32,7 +32,14 @@ import numpy as np
 from morphnav.campaign.seeds import statistics_rng
 from morphnav.campaign.spec import campaign_from_dict
 from morphnav.campaign.statistics import distribution_summary, rate_summary, risk_ratio
-from morphnav.campaign.store import UNFINISHED, RunStore, StoreError
+from morphnav.campaign.store import (
+    PLANNER_VARIANTS,
+    UNFINISHED,
+    VARIANTS,
+    RunStore,
+    StoreError,
+    planner_variant,
+)
 from morphnav.campaign.tree import scenario_to_data
 
 __all__ = ["summarize", "write_report", "notes", "draw_dimensions", "draw_columns",
@@ -124,7 +131,7 @@ def summarize(root: str | Path) -> tuple[dict[str, Any], Any, dict]:
         else keep
     keep = keep & ~lost
     by_variant = {}
-    for v in ("mitigated", "unmitigated", "apf"):
+    for v in VARIANTS.values():
         sel = keep & (cols_all["variant"].astype(str) == v) if table.num_rows else keep
         by_variant[v] = {k: a[sel] for k, a in cols_all.items()}
     rng = statistics_rng(camp.spec.seed)
@@ -323,15 +330,14 @@ def _planners(camp, by_variant: dict, ind_m: dict, nb: int, rng) -> dict[str, An
     risk ratios against avoidance off on the same encounters."""
     from morphnav.results.metrics import ON_TRACK_TOLERANCE
 
-    variant = {"morphing": "mitigated", "apf": "apf"}
     u = by_variant.get("unmitigated")
     common = None
     for p in camp.spec.planners:
-        r = by_variant[variant[p]]["run"].astype(int)
+        r = by_variant[planner_variant(p)]["run"].astype(int)
         common = r if common is None else np.intersect1d(common, r)
     out: dict[str, Any] = {}
     for p in camp.spec.planners:
-        full = by_variant[variant[p]]
+        full = by_variant[planner_variant(p)]
         ind_full = ind_m if p == "morphing" else _indicators(full)
         sel = np.isin(full["run"].astype(int), common)
         c = {k: a[sel] for k, a in full.items()}
@@ -615,7 +621,7 @@ def _write_worst(root: Path, store: RunStore, camp, summary: dict) -> None:
     ``worst/run-NNNNN-<planner>.toml`` (that planner on the same encounter)."""
     import tomli_w
 
-    from morphnav.campaign.runner import PLANNER_VARIANTS, _task_data
+    from morphnav.campaign.runner import _task_data
     from morphnav.simulation.scenario import scenario_from_dict
 
     def write(lst_by_kind, planner):

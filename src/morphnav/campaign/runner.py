@@ -34,11 +34,10 @@ from typing import Any
 
 from morphnav.campaign.dispersions import dispersed_data, unmitigated
 from morphnav.campaign.spec import Campaign
-from morphnav.campaign.store import UNFINISHED, VARIANTS, RunStore
+from morphnav.campaign.store import PLANNER_VARIANTS, UNFINISHED, VARIANTS, RunStore
 
 __all__ = ["fly_run", "ControllerPool", "run_campaign", "CampaignResult", "WORKER_ENV",
-           "local_cluster", "connect", "CONNECT_TIMEOUT", "variant_codes", "with_planner",
-           "PLANNER_VARIANTS"]
+           "local_cluster", "connect", "CONNECT_TIMEOUT", "variant_codes", "with_planner"]
 
 log = logging.getLogger("morphnav")
 
@@ -306,10 +305,6 @@ def run_campaign(camp: Campaign, out, *, workers: int | None = None,
         return result
     finally:
         store.unlock()
-
-
-#: Variant code of each planner a campaign can compare (``planners``).
-PLANNER_VARIANTS = {"morphing": "m", "apf": "a"}
 
 
 def variant_codes(camp: Campaign) -> list[str]:

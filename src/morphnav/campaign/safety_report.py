@@ -43,6 +43,8 @@ from typing import Any
 
 import numpy as np
 
+from morphnav.campaign.store import planner_variant
+
 __all__ = ["write_safety_report", "safety_markdown", "outcome_points", "HMD_DRAW",
            "APPROACH_DRAW"]
 
@@ -50,7 +52,6 @@ __all__ = ["write_safety_report", "safety_markdown", "outcome_points", "HMD_DRAW
 HMD_DRAW = "cpa.intruders[0].hmd"
 APPROACH_DRAW = "cpa.intruders[0].approach_angle"
 
-_VARIANT = {"morphing": "mitigated", "apf": "apf"}
 _NMAC_H = 500 * 0.3048
 
 
@@ -72,7 +73,7 @@ def _arms(summary: dict, camp) -> list[dict[str, Any]]:
     planners = summary.get("planners")
     if planners:
         for p, b in planners.items():
-            arms.append({"name": p, "variant": _VARIANT[p], "avoiding": True,
+            arms.append({"name": p, "variant": planner_variant(p), "avoiding": True,
                          "runs": b.get("runs_compared", b["finished"]),
                          "events": b["events"], "risk_ratio": b.get("risk_ratio") or {},
                          "min_separation_m": b["min_separation_m"],

@@ -90,7 +90,12 @@ from morphnav.campaign.tree import (
     scenario_tree,
     tree_to_data,
 )
-from morphnav.simulation.scenario import Scenario, ScenarioError, scenario_from_dict
+from morphnav.simulation.scenario import (
+    PLANNER_METHODS,
+    Scenario,
+    ScenarioError,
+    scenario_from_dict,
+)
 from morphnav.units import UnitError, parse_quantity
 from morphnav.validation import TomlFileError, read_toml, validation_messages
 
@@ -287,7 +292,7 @@ class CampaignSpec(_Strict):
                                                 "(N, E, D)) added to every encounter")] = []
     compare_unmitigated: Annotated[bool, Field(description="also fly every run with "
                                                "avoidance off (the risk ratio)")] = False
-    planners: Annotated[list[Literal["morphing", "apf"]] | None, Field(
+    planners: Annotated[list[Literal[PLANNER_METHODS]] | None, Field(
         min_length=1, description="fly every run with each of these planners (every "
         "aircraft's planner.method); 'morphing' is the mitigated run")] = None
     worst: Annotated[int, Field(ge=0, le=100, description="worst runs listed and written "

@@ -37,11 +37,21 @@ import pyarrow.parquet as pq
 from morphnav.campaign.spec import CampaignError
 from morphnav.results.output_dir import DirectoryLock, OutputDirError
 
-__all__ = ["RunStore", "StoreError", "SCHEMA", "VARIANTS", "UNFINISHED", "Scan",
-           "fingerprint"]
+__all__ = ["RunStore", "StoreError", "SCHEMA", "VARIANTS", "PLANNER_VARIANTS",
+           "planner_variant", "UNFINISHED", "Scan", "fingerprint"]
 
-#: Variant code -> name: avoidance on (the campaign) / off (compare_unmitigated).
-VARIANTS = {"m": "mitigated", "u": "unmitigated", "a": "apf"}
+#: Variant code -> name: avoidance on (the campaign) / off (compare_unmitigated), and the
+#: baseline planners a campaign compares (``planners``).
+VARIANTS = {"m": "mitigated", "u": "unmitigated", "a": "apf", "v": "vo"}
+
+#: Variant code of each planner a campaign can compare (the morphing one is the mitigated
+#: run).
+PLANNER_VARIANTS = {"morphing": "m", "apf": "a", "vo": "v"}
+
+
+def planner_variant(method: str) -> str:
+    """The variant name (:data:`VARIANTS`) of the runs flown with planner ``method``."""
+    return VARIANTS[PLANNER_VARIANTS[method]]
 
 #: Statuses of a recorded run that never got a result: resumed, never counted.
 UNFINISHED = ("worker_lost",)

@@ -13,16 +13,16 @@ was shown to beat: it has no notion of relative velocity (no morphing ahead of a
 obstacle), no layering and no circulation; it stalls in local minima where attraction and
 repulsion cancel.
 
-Planner (the interface of :class:`~morphnav.navigation.planner.MovingPointPlanner`): at each
-step the desired direction is ``normalise(traj + F_total / f_ref)``, ``traj`` the unit
-trajectory vector (27)-(29) of the active track and ``F_total`` the sum of the obstacles'
-forces at their predicted positions at the step's time; heading and flight-path changes are
-limited exactly as the morphing planner's ((30), (31), ``|gamma| <= gamma_rmax``) and the
-point advances at ``v_od``. Choices (ours, documented): ``rho0`` is the obstacle's lateral
-avoidance radius ``sigma_lat`` (the same influence size both planners are given), ``eta``
-is set per obstacle so that ``|F| = f_ref = 1`` (repulsion equal to the unit attraction) at
-``rho = rho0 / 2``; ``rho`` is measured in the obstacle's scaled metric (a spheroid of
-semi-axes ``radius_lat``, ``radius_lon``: ``rho = radius_lat (|S (p - c)| - 1)`` with
+Planner (a :class:`~morphnav.navigation.reactive.ReactivePlanner`): at each step the
+desired direction is ``normalise(traj + F_total / f_ref)``, ``traj`` the unit trajectory
+vector (27)-(29) of the active track and ``F_total`` the sum of the obstacles' forces at
+their predicted positions at the step's time; heading and flight-path changes are limited
+exactly as the morphing planner's and the point advances at ``v_od``. Choices (ours,
+documented): ``rho0`` is the obstacle's lateral avoidance radius ``sigma_lat`` (the same
+influence size every planner is given), ``eta`` is set per obstacle so that
+``|F| = f_ref = 1`` (repulsion equal to the unit attraction) at ``rho = rho0 / 2``;
+``rho`` is measured in the obstacle's scaled metric (a spheroid of semi-axes
+``radius_lat``, ``radius_lon``: ``rho = radius_lat (|S (p - c)| - 1)`` with
 ``S = diag(1/radius_lat, 1/radius_lat, 1/radius_lon)``; a column: horizontal distance to
 its axis minus its radius, above its roof none; a ridge: distance to its axis minus its
 radius), floored at ``rho_min = 0.01 rho0`` inside.
@@ -33,14 +33,12 @@ Units: m, m/s, rad, s; frame (N, E, H).
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 
 import numpy as np
 
 from .combined import as_obstacle_set
-from .obstacles import Obstacle, ObstacleSet
-from .planner import Plan, TrackLike, _set_flight, _wrap
-from .trajectory import StraightTrack, TurningTrack
+from .obstacles import ObstacleSet
+from .reactive import ReactivePlanner
 
 __all__ = ["ApfPlanner", "repulsive_potential", "repulsive_force", "influence"]
 
@@ -113,12 +111,15 @@ def repulsive_force(obstacles, p, t: float = 0.0) -> np.ndarray:
     return mag * grad
 
 
-class ApfPlanner:
+class ApfPlanner(ReactivePlanner):
     """Moving points from a classic repulsive potential field (module docstring).
 
     The constructor and :meth:`plan` take what
     :class:`~morphnav.navigation.planner.MovingPointPlanner` takes (m, m/s, rad, s);
-    ``gamma_max`` and the morphing-specific settings are accepted and unused.
+    ``gamma_max`` and the morphing-specific settings are accepted and unused. In a plan,
+    ``costs`` holds ``min(1, |F_total|)``, ``weights`` the share ``|F| / (1 + |F|)`` of
+    the repulsion and ``stuck`` marks steps where attraction and repulsion cancel
+    (``|sum| < 0.05``: a local minimum; the point then holds its direction).
 
     Raises
     ------
@@ -126,76 +127,15 @@ class ApfPlanner:
         With the parameter's name and rule, on an invalid parameter.
     """
 
-    def __init__(self, obstacles: ObstacleSet | Sequence[Obstacle], trajectory: TrackLike, *,
-                 v_od: float, phi_max: float, gamma_rmax: float, dt: float,
-                 horizon: int = 20, **_unused):
-        _set_flight(self, trajectory, v_od, phi_max, gamma_rmax, dt, horizon)
-        self.set_obstacles(obstacles)
-
-    def set_obstacles(self, obstacles: ObstacleSet | Sequence[Obstacle]) -> None:
-        """Replace the fixed obstacles (and drop the moving ones)."""
-        self._fixed = self.obstacles = as_obstacle_set(obstacles)
-
-    def set_moving(self, obstacles: Sequence[Obstacle]) -> None:
-        """Replace the moving obstacles (other aircraft, positions m, velocities m/s),
-        keeping the fixed ones: the field is that of ``fixed + moving``."""
-        moving = tuple(obstacles)
-        self.obstacles = (ObstacleSet(self._fixed.obstacles + moving) if moving
-                          else self._fixed)
-
-    def reset(self) -> None:
-        """Nothing to forget (the field has no memory)."""
-
-    def track_at(self, position):
-        """The track active at ``position`` (3,), m."""
-        if isinstance(self.trajectory, (StraightTrack, TurningTrack)):
-            return self.trajectory
-        return self.trajectory(np.asarray(position, dtype=float))
-
-    def plan(self, position, velocity, t0: float = 0.0, n: int | None = None,
-             commit: int = 1) -> Plan:
-        """Plan ``n`` moving points (see :meth:`MovingPointPlanner.plan`; ``commit`` is
-        accepted for the interface, the field has no memory). ``costs`` holds
-        ``min(1, |F_total|)``, ``weights`` the share ``|F| / (1 + |F|)`` of the repulsion
-        and ``stuck`` marks steps where attraction and repulsion cancel (``|sum| < 0.05``:
-        a local minimum; the point then holds its direction)."""
-        n = self.horizon if n is None else int(n)
-        if n < 1:
-            raise ValueError(f"n: must be a positive integer, got {n!r}")
-        p = np.asarray(position, dtype=float).reshape(-1).copy()
-        v = np.asarray(velocity, dtype=float).reshape(-1)
-        if p.shape != (3,) or v.shape != (3,) or not (np.all(np.isfinite(p))
-                                                      and np.all(np.isfinite(v))):
-            raise ValueError(f"position, velocity: must be finite (N, E, H) 3-vectors, got "
-                             f"{position!r}, {velocity!r}")
+    def steer(self, p, t, xi, gamma, track):
+        """``normalise(traj + F_total)`` at ``p`` (m) and ``t`` (s); see
+        :meth:`ReactivePlanner.steer`."""
         oset = self.obstacles
-        vh = math.hypot(v[0], v[1])
-        xi = math.atan2(v[1], v[0]) if vh > 0.0 else self.track_at(p).heading
-        ga = math.atan2(v[2], vh)
-        rows, stuck = [], []
-        for j in range(n):
-            t = t0 + j * self.dt
-            tN, tE, tH = self.track_at(p).direction_scalar(float(p[0]), float(p[1]),
-                                                           float(p[2]))
-            F = repulsive_force(oset, p, t).sum(axis=1) if oset.n else np.zeros(3)
-            f = float(np.linalg.norm(F))
-            dN, dE, dH = tN + F[0], tE + F[1], tH + F[2]
-            mag = math.sqrt(dN * dN + dE * dE + dH * dH)
-            local_min = mag < 0.05
-            if local_min:
-                xi_des, ga_des = xi, ga
-            else:
-                xi_des = math.atan2(dE, dN)
-                ga_des = math.atan2(dH, math.hypot(dN, dE))
-            dxi = max(-self.dxi_max, min(self.dxi_max, _wrap(xi_des - xi)))
-            xi = _wrap(xi + dxi)
-            ga = max(ga - self.dgamma_max, min(ga + self.dgamma_max, ga_des))
-            ga = max(-self.gamma_rmax, min(self.gamma_rmax, ga))
-            cg = math.cos(ga)
-            vel = self.v_od * np.array([cg * math.cos(xi), cg * math.sin(xi), math.sin(ga)])
-            p = p + vel * self.dt
-            rows.append((*p, *vel, xi, ga, min(1.0, f), f / (1.0 + f)))
-            stuck.append(local_min)
-        out = np.array(rows)
-        return Plan(t0 + self.dt * np.arange(1, n + 1), out[:, 0:3], out[:, 3:6], out[:, 6],
-                    out[:, 7], out[:, 8], out[:, 9], np.array(stuck, dtype=bool))
+        F = repulsive_force(oset, p, t).sum(axis=1) if oset.n else np.zeros(3)
+        f = float(np.linalg.norm(F))
+        dN, dE, dH = track[0] + F[0], track[1] + F[1], track[2] + F[2]
+        mag = math.sqrt(dN * dN + dE * dE + dH * dH)
+        if mag < 0.05:
+            return xi, gamma, min(1.0, f), f / (1.0 + f), True
+        return (math.atan2(dE, dN), math.atan2(dH, math.hypot(dN, dE)), min(1.0, f),
+                f / (1.0 + f), False)

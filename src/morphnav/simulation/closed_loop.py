@@ -45,6 +45,7 @@ from morphnav.navigation.coordination import (
     resolution_senses,
 )
 from morphnav.navigation.planner import MovingPointPlanner
+from morphnav.navigation.velocity_obstacle import VelocityObstaclePlanner
 from morphnav.simulation.build import (
     TrackRule,
     aircraft_seeds,
@@ -60,7 +61,7 @@ __all__ = ["ClosedLoop", "run_scenario", "REANCHOR_DISTANCE", "envelope_violatio
 
 #: The planners a scenario's ``planner.method`` selects (one interface: ``plan``,
 #: ``set_obstacles``, ``set_moving``, ``reset``).
-PLANNERS = {"morphing": MovingPointPlanner, "apf": ApfPlanner}
+PLANNERS = {"morphing": MovingPointPlanner, "apf": ApfPlanner, "vo": VelocityObstaclePlanner}
 
 #: Distance (m) between an aircraft and its moving point beyond which the point is
 #: re-anchored at the aircraft.
@@ -112,7 +113,7 @@ class _Craft:
     airframe: object
     model: AircraftModel
     plant: Plant | JSBSimPlant
-    planner: MovingPointPlanner | ApfPlanner
+    planner: MovingPointPlanner | ApfPlanner | VelocityObstaclePlanner
     controller: object
     rule: TrackRule
     wind: object
@@ -235,9 +236,10 @@ class ClosedLoop:
             pl = spec.planner
             seen = [o for o, os in zip(self.obstacles, scenario.obstacles, strict=True)
                     if os.seen_by is None or spec.name in os.seen_by]
+            extra = {} if pl.lookahead is None else {"lookahead": pl.lookahead}
             planner = PLANNERS[pl.method](seen, rule, v_od=pl.v_od, phi_max=pl.phi_max,
                                           gamma_rmax=pl.gamma_max, dt=tm.nmpc_step,
-                                          horizon=spec.controller.horizon)
+                                          horizon=spec.controller.horizon, **extra)
             ctrl = factory(af, spec, tm.nmpc_step)
             ctrl.reset(x0, u0)
             c = _Craft(spec, af, model, plant, planner, ctrl, rule, wind, u0.copy(),

@@ -252,6 +252,10 @@ class Trajectory(_Strict):
         description="side a turning track turns to")] = "right"
 
 
+#: The planners a scenario can fly (``planner.method``).
+PLANNER_METHODS = ("morphing", "apf", "vo")
+
+
 class Planner(_Strict):
     """Moving-point planner settings (Sec. III.F)."""
 
@@ -259,10 +263,20 @@ class Planner(_Strict):
     phi_max: Q("angle", gt=0, lt=math.pi / 2, doc="bank limit: R_min and turn limit (30)")
     gamma_max: Q("angle", gt=0, lt=math.pi / 2, doc="flight-path limit gamma_Rmax of the "
                  "planned points, and the angle of R_min,LON")
-    method: Annotated[Literal["morphing", "apf"], Field(
+    method: Annotated[Literal[PLANNER_METHODS], Field(
         description="morphing: the morphing potential field (the paper); apf: the classic "
                     "repulsive artificial potential field baseline "
-                    "(morphnav.navigation.apf)")] = "morphing"
+                    "(morphnav.navigation.apf); vo: the velocity-obstacle baseline "
+                    "(morphnav.navigation.velocity_obstacle)")] = "morphing"
+    lookahead: Q("time", gt=0, doc="look-ahead of the velocity obstacles (method vo only; "
+                 "default 20 s)") | None = None
+
+    @model_validator(mode="after")
+    def _lookahead_for_vo(self):
+        if self.lookahead is not None and self.method != "vo":
+            raise ValueError(f"lookahead: only the velocity-obstacle planner (method = "
+                             f"'vo') takes a look-ahead, method is {self.method!r}")
+        return self
 
 
 class Controller(_Strict):
