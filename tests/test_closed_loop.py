@@ -51,6 +51,21 @@ def test_a_track_below_ground_ends_the_run_as_an_envelope_event():
     assert rec.event.time > 30 / (51.44 * np.sin(np.radians(8))) - 0.5
 
 
+def test_the_envelope_is_checked_at_every_plant_step_not_only_at_nmpc_steps():
+    # given an aircraft descending into the ground (plant step 0.01 s, NMPC step 0.1 s)
+    sc = scenario(15, [aircraft("a", height=30.0, track_height=-50.0)])
+    rec = run_scenario(sc)
+    # then the run stops at the first plant step below ground: the last sample is less
+    # than one plant step's descent below it (at an NMPC step it could be ten)
+    h, rate = rec.columns["height"][-1], rec.columns["climb_rate"][-1]
+    dt = sc.timing.plant_step
+    assert rec.status == "envelope" and rate < 0.0
+    assert -abs(rate) * dt * 1.05 <= h <= 0.0
+    assert rec.event.time == pytest.approx(rec.columns["t"][-1])
+    assert round(rec.event.time / dt) * dt == pytest.approx(rec.event.time, abs=1e-9)
+    assert rec.event.time % sc.timing.nmpc_step > 1e-6
+
+
 class _NaNWind:
     """A wind model that fails after t_fail (s): returns NaN."""
 

@@ -128,6 +128,7 @@ class _Craft:
     plans: list = field(default_factory=list)
     seen: list = field(default_factory=list)
     outputs: object = None
+    step_outputs: object = None
     y_now: np.ndarray | None = None
     resolution: VerticalResolution | None = None
 
@@ -200,12 +201,14 @@ class ClosedLoop:
         # the checks and objects `validate` makes, in one place (raises ScenarioError)
         prepared = prepared if prepared is not None else preflight(scenario)
         outputs_of: dict[int, object] = {}
+        steps_of: dict[int, object] = {}  # the outputs at each plant step of an interval
         self.craft: list[_Craft] = []
         for i, spec in enumerate(scenario.aircraft):
             pa = prepared.aircraft[i]
             af, model = pa.airframe, pa.model
             if id(model) not in outputs_of:
                 outputs_of[id(model)] = compiled_or_plain(model.outputs)
+                steps_of[id(model)] = compiled_or_plain(model.outputs.map(self.substeps))
             outputs = outputs_of[id(model)]
             wind = build_wind(scenario, i, seeds[i], spec.initial.airspeed, spec.initial.heading)
             plant_af = (plant_airframes or {}).get(spec.name)
@@ -243,7 +246,8 @@ class ClosedLoop:
             ctrl = factory(af, spec, tm.nmpc_step)
             ctrl.reset(x0, u0)
             c = _Craft(spec, af, model, plant, planner, ctrl, rule, wind, u0.copy(),
-                       None, None, None, seen=seen, outputs=BufferedFunction(outputs))
+                       None, None, None, seen=seen, outputs=BufferedFunction(outputs),
+                       step_outputs=BufferedFunction(steps_of[id(model)]))
             c.mp, c.mp_v = c.position_neh(), c.velocity_neh(pl.v_od)
             c.mp_prev = c.mp.copy()
             rs = spec.resolution
@@ -332,9 +336,9 @@ class ClosedLoop:
     def run(self, progress: Callable[[float], None] | None = None) -> RunRecord:
         """Fly the scenario; returns the :class:`RunRecord` (never raises on an event).
 
-        Collisions and the safety minima (:class:`SafetyLog`) are checked at every plant
-        step, the initial state included; the envelope at every NMPC step. A run that
-        ends on an event records one last sample at the event's instant.
+        Collisions, the flight envelope and the safety minima (:class:`SafetyLog`) are
+        checked at every plant step, the initial state included. A run that ends on an
+        event records one last sample at the event's instant.
         """
         sc, tm = self.scenario, self.scenario.timing
         rows: dict[str, list] = {k: [] for k in COLUMNS}
@@ -357,7 +361,7 @@ class ClosedLoop:
                     self._control(k, t, timing)
                 for c in self.craft:
                     c.y_now = c.y().copy()  # read by the envelope check and the record
-                if event is None:
+                if event is None and k == 0:  # later states: each plant step's check
                     event = self._envelope(t)
                 if k % self.record_every == 0 or event is not None:
                     self._record(rows, t, clear)
@@ -477,6 +481,9 @@ class ClosedLoop:
         clear = self._clearances(times[:, None], pos[1:])
         rel = pos[:, self._ia] - pos[:, self._ib]  # every pair, every step: computed once
         s_hit, event = self._collision(times, rel[:-1], rel[1:], clear)
+        s_env, env = self._envelope_steps(times, states, winds)
+        if env is not None and (event is None or s_env < s_hit):
+            s_hit, event = s_env, env
         last = n_sub - 1 if event is None else s_hit
         self.safety.observe(times[:last + 1], pos[1:last + 2],
                             None if clear is None else clear[:last + 1], rel=rel[1:last + 2])
@@ -531,6 +538,27 @@ class ClosedLoop:
                     return s, Event("collision", t, i, f"{c.spec.name} and {o.spec.name} "
                                     f"{d[s]:.1f} m apart", other=j, clearance=float(gap[s]))
         raise AssertionError("unreachable: a hit without its aircraft")  # pragma: no cover
+
+    def _envelope_steps(self, times, states, winds) -> tuple[int, Event | None]:
+        """The first plant step of an interval (``times`` s, ``states`` and ``winds``
+        (S, n_aircraft, .)) with an aircraft outside the envelope, or ``(-1, None)``."""
+        first, event = len(times), None
+        for i, c in enumerate(self.craft):
+            f = c.step_outputs
+            f.inputs[0][:] = states[:, i].T
+            f.inputs[1][:] = c.u[:, None]
+            f.inputs[2][:] = winds[:, i].T
+            f()
+            y = f.outputs[0]
+            for s in range(min(first, len(times))):
+                x = states[s, i]
+                why = envelope_violation(c.airframe, y[IY["airspeed"], s], y[IY["alpha"], s],
+                                         x[6], -x[11])
+                if why:
+                    first = s
+                    event = Event("envelope", float(times[s]), i, f"{c.spec.name}: {why}")
+                    break
+        return (first, event) if event is not None else (-1, None)
 
     def _envelope(self, t: float) -> Event | None:
         """The first aircraft outside the flight envelope at ``t`` (s), or None."""
