@@ -239,3 +239,29 @@ def test_the_run_starts_from_the_prepared_trim_at_the_scenario_position():
     assert start.state[9:12] == pytest.approx([0.0, 0.0, -326.7 * 0.3048])  # NED: down = -H
     loop = ClosedLoop(sc, prepared=prepared)
     assert loop.craft[0].plant.x == pytest.approx(start.state)
+
+
+def test_a_start_jsbsim_cannot_trim_is_refused_by_validate_as_by_run(tmp_path):
+    # given the C172 urban scenario with the Meridian as the NMPC's model, started at 70 kt
+    # in a 10 deg climb: the Meridian trims there, JSBSim's c172p does not
+    data = tomllib.loads((ROOT / "scenarios" / "jsbsim-c172-urban.toml").read_text())
+    a = data["aircraft"][0]
+    a["airframe"], a["planner"]["v_od"] = "meridian", "100 kt"
+    a["initial"]["airspeed"], a["initial"]["flight_path"] = "70 kt", "10 deg"
+    p = _write(tmp_path, data)
+    # when validated: refused, the one problem naming the field and JSBSim's trim
+    with pytest.raises(ScenarioError) as err:
+        check_scenario_file(p)
+    assert len(err.value.problems) == 1, err.value.problems
+    line = err.value.problems[0]
+    assert line.startswith("s.toml: aircraft[0].initial: JSBSim cannot trim the c172p at "
+                           "70 kt and a 10 deg flight path")
+    # and the run refuses it with the same words, before flying (exit 2, bad input)
+    res = subprocess.run([sys.executable, "-m", "morphnav", "run", str(p), "--out",
+                          str(tmp_path / "out")], capture_output=True, text=True, timeout=300)
+    assert res.returncode == 2, res.stdout + res.stderr
+    assert "JSBSim cannot trim the c172p" in res.stderr and "Traceback" not in res.stderr
+    assert not (tmp_path / "out").exists()
+    # the same aircraft at its identification point trims and passes
+    a["initial"]["airspeed"], a["initial"]["flight_path"] = "100 kt", "0 deg"
+    check_scenario_file(_write(tmp_path, data))

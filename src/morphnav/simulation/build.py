@@ -15,8 +15,7 @@ from morphnav.simulation.scenario import Aircraft, ObstacleSpec, Scenario, Scena
 from morphnav.wind import ConstantWind, DrydenTurbulence, WindFront, WindSum
 
 __all__ = ["build_obstacle", "build_obstacles", "build_tracks", "TrackRule", "build_wind",
-           "plant_airframe",
-           "aircraft_seeds"]
+           "plant_airframe", "jsbsim_start", "aircraft_seeds"]
 
 
 def _safety(spec: ObstacleSpec, axis: str, radius: float) -> float:
@@ -166,3 +165,44 @@ def plant_airframe(spec: Aircraft, airframe: Airframe, where: str = "aircraft") 
     except AirframeError as exc:
         raise ScenarioError(str(exc).splitlines()) from None
 
+
+
+def jsbsim_start(scenario: Scenario, index: int, wind) -> tuple:
+    """The JSBSim plant of aircraft ``index`` (``plant.engine = "jsbsim"``), trimmed at its
+    initial condition in the wind ``wind`` blows at its start (t = 0): what the run flies,
+    and what ``validate`` checks.
+
+    JSBSim flies where the scenario is on the globe (``[origin]``; 0 N 0 E at sea level
+    without one).
+
+    Returns
+    -------
+    plant : JSBSimPlant
+    x0 : numpy.ndarray
+        The trimmed state (12,), SI.
+    u0 : numpy.ndarray
+        The trimmed controls (rad, rad, rad, 0-1).
+
+    Raises
+    ------
+    JSBSimError, JSBSimTrimError
+        The aircraft cannot be loaded, set up or trimmed; the message starts with
+        ``aircraft[index]``.
+    """
+    from morphnav.dynamics.jsbsim_plant import JSBSimError, JSBSimPlant, LocalFrame
+
+    spec = scenario.aircraft[index]
+    ini = spec.initial
+    n0, e0, h0 = ini.position
+    og = scenario.origin
+    try:
+        frame = LocalFrame() if og is None else LocalFrame(og.latitude, og.longitude,
+                                                           og.altitude)
+        plant = JSBSimPlant(spec.plant.aircraft, scenario.timing.plant_step,
+                            path=spec.plant.path, frame=frame)
+        x0, u0 = plant.trim(ini.position, ini.airspeed, ini.heading, ini.flight_path,
+                            wind.velocity(0.0, np.array([n0, e0, -h0])))
+    except JSBSimError as exc:  # name the aircraft
+        sep = "." if str(exc).startswith("plant.") else ": "
+        raise type(exc)(f"aircraft[{index}]{sep}{exc}") from None
+    return plant, x0, u0

@@ -35,7 +35,7 @@ import numpy as np
 
 from morphnav.dynamics import AircraftModel, NonFiniteStateError, Plant
 from morphnav.dynamics.compiled import BufferedFunction, compiled_or_plain
-from morphnav.dynamics.jsbsim_plant import JSBSimError, JSBSimPlant, LocalFrame
+from morphnav.dynamics.jsbsim_plant import JSBSimPlant
 from morphnav.dynamics.signals import INPUTS, IY, STATES
 from morphnav.navigation import Obstacle, ObstacleSet
 from morphnav.navigation.apf import ApfPlanner
@@ -51,6 +51,7 @@ from morphnav.simulation.build import (
     aircraft_seeds,
     build_obstacles,
     build_wind,
+    jsbsim_start,
     plant_airframe,
 )
 from morphnav.simulation.preflight import Prepared, preflight
@@ -216,19 +217,7 @@ class ClosedLoop:
                 if plant_af is not None:
                     raise ValueError(f"plant_airframes: {spec.name} flies JSBSim "
                                      f"({spec.plant.aircraft}), not a morphnav airframe")
-                n0, e0, h0 = spec.initial.position
-                try:
-                    og = scenario.origin  # JSBSim flies where the scenario is on the globe
-                    frame = LocalFrame() if og is None else LocalFrame(
-                        og.latitude, og.longitude, og.altitude)
-                    plant = JSBSimPlant(spec.plant.aircraft, tm.plant_step,
-                                        path=spec.plant.path, frame=frame)
-                    x0, u0 = plant.trim(spec.initial.position, spec.initial.airspeed,
-                                        spec.initial.heading, spec.initial.flight_path,
-                                        wind.velocity(0.0, np.array([n0, e0, -h0])))
-                except JSBSimError as exc:  # name the aircraft
-                    sep = "." if str(exc).startswith("plant.") else ": "
-                    raise type(exc)(f"aircraft[{i}]{sep}{exc}") from None
+                plant, x0, u0 = jsbsim_start(scenario, i, wind)
             else:
                 x0, u0 = pa.state.copy(), pa.trim.controls
                 plant_af = plant_af or plant_airframe(spec, af, f"aircraft[{i}]")

@@ -13,6 +13,8 @@ checked here, for every aircraft, and every problem is reported with its field p
   envelope, and the airframe trims level and in a ``phi_max`` turn at ``v_od``;
 - the NMPC's ``bank_max`` does not stall the airframe at ``v_od``
   (``V_s / sqrt(cos bank_max) <= v_od``);
+- a JSBSim plant is loaded and trimmed at the initial condition, in the start's wind, by
+  the run's own call (:func:`~morphnav.simulation.build.jsbsim_start`);
 - obstacles, tracks and winds are built as the run builds them.
 
 The NMPC is not compiled here (it takes seconds; its inputs are the settings above).
@@ -42,6 +44,7 @@ from morphnav.simulation.build import (
     build_obstacle,
     build_tracks,
     build_wind,
+    jsbsim_start,
     plant_airframe,
 )
 from morphnav.simulation.scenario import Scenario, ScenarioError, load_scenario
@@ -205,21 +208,33 @@ def _initial_state(t: TrimResult, spec) -> np.ndarray:
     return x
 
 
-def _plant_problems(spec, af: Airframe, where: str, plant_step: float) -> list[str]:
+def _plant_problems(scenario: Scenario, i: int, af: Airframe, where: str,
+                    seed: int) -> list[str]:
     """What would stop the run from building this aircraft's plant (as the loop builds it):
-    the scaled plant airframe, or the JSBSim aircraft loaded (not trimmed: JSBSim's trim
-    is the run's, and its failure ends the run with exit 1)."""
-    from morphnav.dynamics.jsbsim_plant import JSBSimError, new_fdm
+    the scaled plant airframe, or the JSBSim aircraft loaded and trimmed at its start
+    (:func:`~morphnav.simulation.build.jsbsim_start`, the run's own call)."""
+    from morphnav.dynamics.jsbsim_plant import JSBSimError, JSBSimTrimError
 
+    spec = scenario.aircraft[i]
     if spec.plant.engine == "jsbsim":
         if spec.plant_airframe_scale:
             return [f"{where}.plant_airframe_scale: JSBSim flies this aircraft "
                     f"({spec.plant.aircraft}), not a morphnav airframe to scale"]
         try:
-            new_fdm(spec.plant.aircraft, plant_step, spec.plant.path)
+            wind = build_wind(scenario, i, seed, spec.initial.airspeed, spec.initial.heading)
+        except ValueError:
+            return []  # reported with the wind
+        try:
+            jsbsim_start(scenario, i, wind)
+        except JSBSimTrimError as exc:
+            ini = spec.initial
+            detail = str(exc).split(": ", 1)[-1]
+            return [f"{where}.initial: JSBSim cannot trim the {spec.plant.aircraft} at "
+                    f"{_kt(ini.airspeed)} and a {_deg(ini.flight_path)} flight path "
+                    f"({detail})"]
         except JSBSimError as exc:
-            sep = "." if str(exc).startswith("plant.") else ".plant: "
-            return [f"{where}{sep}{exc}"]
+            rest = str(exc).split("]", 1)[-1]
+            return [f"{where}{rest if rest.startswith('.') else '.plant' + rest}"]
         return []
     try:
         plant_airframe(spec, af, where)
@@ -256,6 +271,7 @@ def preflight(scenario: Scenario, origin: str = "") -> Prepared:
     problems: list[str] = []
     loaded: dict[str, _Airframe | list[str]] = {}
     prepared: list[PreparedAircraft] = []
+    seeds = aircraft_seeds(scenario)
     for i, spec in enumerate(scenario.aircraft):
         p = f"{pre}aircraft[{i}]"
         if spec.airframe not in loaded:
@@ -315,7 +331,7 @@ def preflight(scenario: Scenario, origin: str = "") -> Prepared:
                 problems.append(f"{p}.controller.bank_max: {_deg(spec.controller.bank_max)} "
                                 f"stalls the {af.name} at v_od {_kt(pl.v_od)} (stall speed "
                                 f"{_kt(vs)}: at most {_deg(safe)} of bank)")
-        problems.extend(_plant_problems(spec, af, p, scenario.timing.plant_step))
+        problems.extend(_plant_problems(scenario, i, af, p, seeds[i]))
         try:
             build_tracks(spec)
         except ValueError as exc:
@@ -328,7 +344,6 @@ def preflight(scenario: Scenario, origin: str = "") -> Prepared:
         except ValueError as exc:
             problems.append(f"{pre}obstacles[{j}]: {exc}")
     if scenario.wind:
-        seeds = aircraft_seeds(scenario)
         for i, spec in enumerate(scenario.aircraft):
             try:
                 build_wind(scenario, i, seeds[i], spec.initial.airspeed, spec.initial.heading)
