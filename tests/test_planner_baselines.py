@@ -62,6 +62,20 @@ def test_the_velocity_obstacle_is_a_third_arm_on_the_same_encounters():
     assert VARIANTS["v"] == "vo"
 
 
+def test_every_variant_written_is_read_back(tmp_path):
+    # given one finished row of each variant a campaign can fly, written by the store
+    camp = campaign(planners=["morphing", "apf", "vo"])
+    store = RunStore(tmp_path)
+    store.prepare(camp.data)
+    for name in VARIANTS.values():
+        store.write({**_failed("completed", ""), "run": 0, "variant": name})
+    # then a scan (what a resume and the summary read) finds every one, none corrupt
+    scan = store.scan()
+    assert not scan.corrupt
+    assert sorted(scan.table["variant"].to_pylist()) == sorted(VARIANTS.values())
+    assert store.done() == {(0, c) for c in VARIANTS}
+
+
 def test_planners_must_name_the_mitigated_one():
     with pytest.raises(CampaignError) as exc:
         campaign(planners=["apf"])

@@ -78,7 +78,8 @@ SCHEMA = pa.schema([
     ("worker", pa.string()), ("software", pa.string()),
 ])
 
-_NAME = re.compile(r"^run-(\d+)-([mua])\.parquet$")
+#: A run file's name: its run and variant code (every code of :data:`VARIANTS`).
+_NAME = re.compile(rf"^run-(\d+)-([{''.join(VARIANTS)}])\.parquet$")
 
 
 class StoreError(CampaignError):
