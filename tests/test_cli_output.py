@@ -84,3 +84,29 @@ def test_every_command_defaults_to_out_slash_name(tmp_path):
     for cmd in ("run", "campaign", "field", "filters", "demo"):
         text = morphnav(cmd, "--help").stdout
         assert "default out/" in " ".join(text.split()), cmd
+
+
+def test_validate_takes_a_campaign_file_and_is_as_strict_as_campaign(tmp_path):
+    # given the shipped single-obstacle campaign: valid, as a campaign
+    good = ROOT / "campaigns" / "single-obstacle.toml"
+    res = morphnav("validate", str(good), "--json")
+    assert res.returncode == 0, res.stderr
+    d = json.loads(res.stdout)
+    assert d["valid"] is True and d["kind"] == "campaign" and d["encounters"] == 4
+    # given the same campaign with a dispersion of the planners' speed down to 20 kt
+    text = good.read_text() + ('\n[[dispersions]]\npath = "aircraft[*].planner.v_od"\n'
+                               'op = "set"\ndist = "uniform"\nlow = "20 kt"\nhigh = "100 kt"\n')
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace('"../scenarios/', f'"{ROOT / "scenarios"}/'))
+    # when validated: refused (exit 2), the problems naming the field
+    res = morphnav("validate", str(bad), "--json")
+    assert res.returncode == 2
+    d = json.loads(res.stdout)
+    assert d["valid"] is False and d["kind"] == "campaign"
+    assert any("planner.v_od" in p for p in d["problems"]), d["problems"]
+    # and `campaign` refuses the same file with the same problems, before flying
+    res = morphnav("campaign", str(bad), "--out", str(tmp_path / "out"), "--runs", "2")
+    assert res.returncode == 2
+    for p in d["problems"]:
+        assert p in " ".join(res.stderr.split()), p
+    assert not (tmp_path / "out").exists()

@@ -331,13 +331,55 @@ def _quiet(quiet: bool) -> None:
         os.environ["MORPHNAV_QUIET"] = "1"
 
 
+def _is_campaign(path: Path) -> bool:
+    """True for a campaign file (top-level runs, base, encounters or cpa and no
+    aircraft); anything unreadable is left to the scenario loader to report."""
+    import tomllib
+
+    try:
+        data = tomllib.loads(path.read_text())
+    except (OSError, ValueError, RecursionError):  # decoding, TOML, nesting: reported there
+        return False
+    return "aircraft" not in data and any(k in data for k in ("base", "encounters", "cpa",
+                                                               "runs"))
+
+
+def _validate_campaign(path: Path, sets: list[str] | None, quiet: bool, json_: bool) -> None:
+    from morphnav.campaign import CampaignError
+    from morphnav.campaign.spec import load_campaign
+
+    try:
+        camp = load_campaign(path, overrides=tuple(sets or ()))
+    except CampaignError as exc:
+        for line in exc.problems:
+            err.print(f"[bold red]error:[/] {escape(line)}", highlight=False, soft_wrap=True)
+        if json_:
+            print(json.dumps({"file": str(path), "valid": False, "kind": "campaign",
+                              "problems": list(exc.problems)}, indent=2))
+        raise typer.Exit(2) from None
+    if json_:
+        print(json.dumps({"file": str(path), "valid": True, "kind": "campaign",
+                          "campaign": camp.name, "runs": camp.runs,
+                          "encounters": len(camp.encounters)}, indent=2))
+    elif not quiet:
+        out.print(f"{path}: valid campaign ({camp.runs} runs, {len(camp.encounters)} "
+                  "encounter types)")
+
+
 @app.command()
-def validate(scenario: ScenarioArg, set_: SetOpt = None, quiet: QuietOpt = False,
+def validate(scenario: Annotated[Path, typer.Argument(help="scenario or campaign TOML "
+                                                      "file")],
+             set_: SetOpt = None, quiet: QuietOpt = False,
              json_: JsonSummaryOpt = False) -> None:
     """Check a scenario as ``run`` builds it, up to the first step (exit status 2 if any):
-    the schema, the airframes, the initial trims, the initial and planner speeds against
-    the airframes' stall speeds and the run's envelope, the bank limits."""
+    the schema, the airframes, the initial trims (JSBSim's too), the initial and planner
+    speeds against the airframes' stall speeds and the run's envelope, the bank limits.
+    A campaign file is checked as ``campaign`` checks it before flying: its schema, every
+    encounter, each distribution's edges and the first dispersed runs."""
     _quiet(quiet or json_)
+    if _is_campaign(scenario):
+        _validate_campaign(scenario, set_, quiet, json_)
+        return
     s = _load(scenario, as_json=json_, sets=set_).scenario
     if json_:
         print(json.dumps({"file": str(scenario), "valid": True, "scenario": s.name,
