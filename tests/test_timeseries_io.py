@@ -25,7 +25,7 @@ def record():
         obstacles=[Obstacle.sphere((150, 10, 100), 20.0)], names=["A", "B"],
         overrides=[{"fallback": fallback, "nmpc_time": np.linspace(0.001, 0.01, t.size)}],
         scenario="crossing", seed=1234, status="collision",
-        event=Event("collision", 9.5, 1, "hit sphere"))
+        event=Event("collision", 9.5, 1, "A and B 0.4 m apart", other=0, clearance=-9.6))
 
 
 def test_round_trip_values_and_units(record, tmp_path):
@@ -47,8 +47,9 @@ def test_round_trip_values_and_units(record, tmp_path):
     assert meta["seed"] == 1234
     assert meta["status"] == "collision"
     assert meta["aircraft_names"] == ["A", "B"]
-    assert meta["event"] == {"kind": "collision", "time_s": 9.5, "aircraft": 1,
-                             "detail": "hit sphere"}
+    # the whole event, the other aircraft and the clearance included (as metrics.json)
+    assert meta["event"] == {"kind": "collision", "time_s": 9.5, "aircraft": 1, "other": 0,
+                             "clearance_m": -9.6, "detail": "A and B 0.4 m apart"}
 
 
 def test_units_are_field_metadata_readable_by_plain_pyarrow(record, tmp_path):

@@ -528,8 +528,7 @@ def _run_summary(record, paths: dict, metrics: dict) -> dict:
     """The ``run --json`` object: status, event, times (s), files, run-wide metrics (SI)."""
     ev = record.event
     return {"scenario": record.scenario, "seed": record.seed, "status": record.status,
-            "event": None if ev is None else {"kind": ev.kind, "time_s": ev.time,
-                                              "aircraft": ev.aircraft, "detail": ev.detail},
+            "event": None if ev is None else ev.as_dict(),
             "simulated_s": record.timing.get("simulated"),
             "wall_s": record.timing.get("total"),
             "files": {k: str(Path(p).resolve()) for k, p in paths.items()},

@@ -533,16 +533,6 @@ def _aircraft_limits(record: RunRecord, i: int):
     return _aircraft_entry(record, i, "limits")
 
 
-def _event(record: RunRecord) -> dict[str, Any] | None:
-    e = record.event
-    if e is None:
-        return None
-    return {"kind": e.kind, "time_s": _opt(e.time),
-            "aircraft": None if e.aircraft is None else int(e.aircraft),
-            "other": None if e.other is None else int(e.other),
-            "clearance_m": _opt(e.clearance), "detail": e.detail}
-
-
 def _n_aircraft(record: RunRecord) -> int:
     ids = np.asarray(record.columns.get("aircraft", []))
     n_ids = int(ids.max()) + 1 if ids.size else 0
@@ -706,7 +696,7 @@ def compute_metrics(record: RunRecord, *,
         "scenario": record.scenario,
         "seed": int(record.seed),
         "status": record.status,
-        "event": _event(record),
+        "event": None if record.event is None else record.event.as_dict(),
         "duration_s": float(t_all.max() - t_all.min()) if t_all.size else None,
         "n_samples": int(t_all.size),
         "min_clearance_m": run_min(per_ac, "min_clearance_m"),

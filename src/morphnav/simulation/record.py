@@ -18,6 +18,7 @@ record. A coarse ``record_step`` then changes the samples, never the safety numb
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -102,6 +103,17 @@ class Event:
     detail: str
     other: int | None = None
     clearance: float | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        """The event as written in every output (metrics.json, the time series' metadata,
+        ``run --json``): ``kind``, ``time_s`` (s), ``aircraft``, ``other``,
+        ``clearance_m`` (m; None when not finite or not given) and ``detail``."""
+        c = None if self.clearance is None else float(self.clearance)
+        return {"kind": self.kind, "time_s": float(self.time),
+                "aircraft": None if self.aircraft is None else int(self.aircraft),
+                "other": None if self.other is None else int(self.other),
+                "clearance_m": c if c is not None and math.isfinite(c) else None,
+                "detail": self.detail}
 
 
 class SafetyLog:
@@ -287,7 +299,7 @@ class RunRecord:
             arrays.append(arr)
         meta = {"format_version": FORMAT_VERSION, "scenario": self.scenario,
                 "seed": int(self.seed), "status": self.status,
-                "event": _event_dict(self.event),
+                "event": None if self.event is None else self.event.as_dict(),
                 "aircraft_names": list(self.aircraft_names)}
         schema = pa.schema(fields, metadata={METADATA_KEY: json.dumps(meta)})
         return pa.Table.from_arrays(arrays, schema=schema)
@@ -333,14 +345,6 @@ def table_to_pandas(table: pa.Table):
     raw = (table.schema.metadata or {}).get(METADATA_KEY.encode())
     df.attrs["morphnav"] = json.loads(raw) if raw else {}
     return df
-
-
-def _event_dict(event) -> dict[str, Any] | None:
-    if event is None:
-        return None
-    return {"kind": event.kind, "time_s": float(event.time),
-            "aircraft": None if event.aircraft is None else int(event.aircraft),
-            "detail": event.detail}
 
 
 def _arrow_array(name: str, values) -> pa.Array:
