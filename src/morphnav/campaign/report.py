@@ -41,6 +41,7 @@ from morphnav.campaign.store import (
     planner_variant,
 )
 from morphnav.campaign.tree import scenario_to_data
+from morphnav.simulation.record import NMAC_HORIZONTAL
 
 __all__ = ["summarize", "write_report", "notes", "draw_dimensions", "draw_columns",
            "EVENTS", "FIGURES", "PLANNER_MEASURES", "report_with_rows"]
@@ -421,7 +422,7 @@ def _figures(root: Path, summary: dict, by_variant: dict, u, draws: dict
         series = {v: x for v, x in series.items() if x.size}
         if not series:
             continue
-        line = 0.0 if what == "clearance" else float(u.convert(500 * 0.3048, "length"))
+        line = 0.0 if what == "clearance" else float(u.convert(NMAC_HORIZONTAL, "length"))
         fig, ax = new((6, 3.6))
         for v, x in series.items():
             ax.hist(x, bins=min(30, max(5, x.size // 3)), alpha=0.6, label=v)
@@ -475,7 +476,7 @@ def _figures(root: Path, summary: dict, by_variant: dict, u, draws: dict
             if bad.any():
                 ax.plot(x[bad], y[bad], "x", color="tab:red", ms=7,
                         label="collision or NMAC")
-            ax.axhline(0.0 if what == "clearance" else float(u.convert(500 * 0.3048,
+            ax.axhline(0.0 if what == "clearance" else float(u.convert(NMAC_HORIZONTAL,
                                                                        "length")),
                        color="k", lw=0.7, ls="--")
             ax.set_ylabel(label, fontsize=8)

@@ -44,6 +44,7 @@ from typing import Any
 import numpy as np
 
 from morphnav.campaign.store import planner_variant
+from morphnav.simulation.record import NMAC_HORIZONTAL
 
 __all__ = ["write_safety_report", "safety_markdown", "outcome_points", "HMD_DRAW",
            "APPROACH_DRAW"]
@@ -52,7 +53,6 @@ __all__ = ["write_safety_report", "safety_markdown", "outcome_points", "HMD_DRAW
 HMD_DRAW = "cpa.intruders[0].hmd"
 APPROACH_DRAW = "cpa.intruders[0].approach_angle"
 
-_NMAC_H = 500 * 0.3048
 
 
 def _f(x) -> np.ndarray:
@@ -153,7 +153,7 @@ def _figures(summary: dict, camp, rows: dict, arms: list, img_dir: Path, stem: s
                     label=f"{arm['name']} ({x.size} runs)")
             drawn = True
     if drawn:
-        ax.axvline(float(u.convert(_NMAC_H if col == "min_separation_m" else 0.0,
+        ax.axvline(float(u.convert(NMAC_HORIZONTAL if col == "min_separation_m" else 0.0,
                                    "length")), color="k", lw=0.8, ls="--",
                    label="500 ft" if col == "min_separation_m" else "surface")
         ax.set_xlabel(u.label(what, "length"))
@@ -181,7 +181,7 @@ def _figures(summary: dict, camp, rows: dict, arms: list, img_dir: Path, stem: s
                     label=f"clear ({int((ok & ~nmac).sum())})")
             ax.plot(x[ok & nmac], y[ok & nmac], "x", ms=6, color="tab:red",
                     label=f"NMAC ({int((ok & nmac).sum())})")
-            ax.axhline(float(u.convert(_NMAC_H, "length")), color="k", lw=0.7, ls="--")
+            ax.axhline(float(u.convert(NMAC_HORIZONTAL, "length")), color="k", lw=0.7, ls="--")
             ax.set_ylabel(u.label("min. separation", "length"), fontsize=8)
             ax.set_title(arm["name"], fontsize=8)
             ax.grid(alpha=0.3)
