@@ -188,3 +188,20 @@ def test_flown_by_the_nmpc_it_clears_the_column_the_aircraft_would_hit():
     assert res.safety.clearance[0, 0] > 0.0
     off = ClosedLoop(scenario_from_dict(unmitigated(scenario()))).run()
     assert off.status == "collision"
+
+
+def test_with_no_free_velocity_the_point_steers_out_by_the_rule_not_straight_on():
+    # given a point 20 m inside a 100 m zone, flying at its centre
+    ob = sphere()
+    pl = VelocityObstaclePlanner([ob], TRACK, **FLIGHT, n_flight_paths=1)
+    p = np.array([920.0, 0.0, 150.0])
+    xi, _, cost, _, stuck = pl.steer(p, 0.0, 0.0, 0.0, (1.0, 0.0, 0.0))
+    # then every candidate is in conflict (stuck), and the choice is the one leaving
+    # soonest: straight back out, away from the centre
+    assert stuck and cost == 1.0
+    assert abs(abs(xi) - math.pi) < 1e-9
+    # and the plan turns towards it at the turn limit instead of holding its course
+    plan = pl.plan(p, (V, 0.0, 0.0), n=3)
+    assert plan.stuck.all()
+    np.testing.assert_allclose(np.abs(plan.headings), pl.dxi_max * np.arange(1, 4),
+                               rtol=1e-9)

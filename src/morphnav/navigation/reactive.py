@@ -90,7 +90,9 @@ class ReactivePlanner:
         cost, weight : float
             What the plan reports for the step (``Plan.costs``, ``Plan.weights``).
         stuck : bool
-            True where the method has no answer and the point holds its direction.
+            True where the method has no proper answer (``Plan.stuck``); the point still
+            turns towards ``xi_des``, ``gamma_des`` (a method that holds the direction
+            returns ``xi``, ``gamma``).
         """
         raise NotImplementedError
 
@@ -116,8 +118,6 @@ class ReactivePlanner:
             t = t0 + j * self.dt
             track = self.track_at(p).direction_scalar(float(p[0]), float(p[1]), float(p[2]))
             xi_des, ga_des, cost, weight, held = self.steer(p, t, xi, ga, track)
-            if held:
-                xi_des, ga_des = xi, ga
             dxi = max(-self.dxi_max, min(self.dxi_max, _wrap(xi_des - xi)))
             xi = _wrap(xi + dxi)
             ga = max(ga - self.dgamma_max, min(ga + self.dgamma_max, ga_des))
