@@ -230,3 +230,22 @@ def test_safety_report_refuses_a_directory_that_is_no_campaign(tmp_path):
     assert res.exit_code == 2
     assert "not a campaign directory" in res.output
     assert not (tmp_path / "s.md").exists()
+
+
+def test_a_campaign_of_several_encounter_types_gets_a_row_per_type(tmp_path):
+    # given a summary of two encounter types (as summarize writes them), lengths in m
+    from morphnav.campaign.safety_report import _encounter_table
+    from morphnav.results.display import unit_system
+
+    summary = {"per_encounter": {
+        "A": {"runs": 7, "collisions": 1, "nmac": 0, "not_completed": 1,
+              "min_clearance_m": -0.5, "min_separation_m": None},
+        "column": {"runs": 3, "collisions": 0, "nmac": 0, "not_completed": 0,
+                   "min_clearance_m": 9.031, "min_separation_m": None}}}
+    applies = {"min_clearance_m": True, "min_separation_m": False}
+    # then each type's counts and clearance are the summary's, in the page's unit
+    lines = _encounter_table(summary, applies, unit_system("imperial"))
+    assert lines[0] == ("| encounter | runs | collision | NMAC | not completed | "
+                        "min clearance (ft) |")
+    assert lines[2] == f"| A | 7 | 1 | 0 | 1 | {-0.5 / 0.3048:.4g} |"
+    assert lines[3] == f"| column | 3 | 0 | 0 | 0 | {9.031 / 0.3048:.4g} |"

@@ -239,6 +239,23 @@ def _dist_table(arms: list, col: str, u) -> list[str]:
     return [f"Lengths in {unit}.", "", *lines]
 
 
+def _encounter_table(s: dict, applies: dict, u) -> list[str]:
+    """Per encounter type, the avoiding runs (``summary["per_encounter"]``)."""
+    unit = u.unit("length")
+    cols = [("collisions", "collision"), ("nmac", "NMAC"), ("not_completed", "not completed")]
+    dists = [(c, w) for c, w in (("min_clearance_m", "min clearance"),
+                                  ("min_separation_m", "min separation")) if applies[c]]
+    lines = ["| encounter | runs | " + " | ".join(w for _, w in cols) + "".join(
+        f" | {w} ({unit})" for _, w in dists) + " |",
+        "|---|---:|" + "---:|" * (len(cols) + len(dists))]
+    for name, e in s["per_encounter"].items():
+        lines.append(f"| {name} | {e['runs']} | " + " | ".join(str(e[c]) for c, _ in cols)
+                     + "".join(" | " + _num(None if e[c] is None else
+                                            float(u.convert(e[c], "length")), "{:.4g}")
+                               for c, _ in dists) + " |")
+    return lines
+
+
 def _measures_table(arms: list, u) -> list[str]:
     from morphnav.campaign.report import PLANNER_MEASURES
 
@@ -303,6 +320,9 @@ def _section(summary: dict, camp, root: Path, arms: list, figures: dict, page_di
     if s.get("planners"):
         lines += [f"With `planners`, each arm is counted over the runs every planner "
                   f"finished ({arms[0]['runs']}); avoidance off over its finished runs.", ""]
+    if len(s.get("per_encounter") or {}) > 1:
+        lines += ["### Per encounter type (avoiding; the campaign's planner)", "",
+                  *_encounter_table(s, applies, u), ""]
     rr = _rr_table(arms, applies)
     if rr:
         lines += ["### Risk ratio against avoidance off (same encounters)", "", *rr, ""]
