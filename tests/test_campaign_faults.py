@@ -84,3 +84,45 @@ def test_given_a_corrupt_run_file_then_it_is_named_and_a_resume_flies_it(flown, 
     assert again["run"]["flown"] == 1 and again["run"]["corrupt"]
     assert again["corrupt_run_files"] == [] and again["finished"] == 4
     assert _summary(work) == _summary(out)
+
+
+def test_given_a_worker_killed_mid_campaign_then_no_run_is_lost_or_counted_twice(flown,
+                                                                                 tmp_path):
+    # given the same campaign on a local cluster of 2 worker processes
+    import os
+    import signal
+    import threading
+    import time
+
+    from dask.distributed import Client
+
+    from morphnav.campaign.runner import local_cluster
+
+    path, out, _ = flown
+    work = tmp_path / "out"
+    cluster = local_cluster(2)
+    result, killed = [], []
+    try:
+        with Client(cluster) as c:
+            pids = list(c.run(os.getpid).values())
+        th = threading.Thread(target=lambda: result.append(cli_run(
+            path, work, scheduler=cluster.scheduler_address, progress=False)))
+        th.start()
+        # when a worker process is killed (SIGKILL) once the first run is written
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline and th.is_alive():
+            done = list((work / "runs").glob("*.parquet")) if (work / "runs").is_dir() else []
+            if done:
+                os.kill(pids[0], signal.SIGKILL)
+                killed.append(len(done))
+                break
+            time.sleep(0.05)
+        th.join(600)
+    finally:
+        cluster.close()
+    assert killed and killed[0] < 4, "the kill came after the campaign"
+    # then Dask flies its run again elsewhere: every run once, none lost, the same summary
+    summary = result[0]
+    assert summary["finished"] == 4 and summary["lost_workers"] == []
+    assert len(list((work / "runs").glob("*.parquet"))) == 4
+    assert _summary(work) == _summary(out)
