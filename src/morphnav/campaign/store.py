@@ -79,7 +79,7 @@ SCHEMA = pa.schema([
 ])
 
 #: A run file's name: its run and variant code (every code of :data:`VARIANTS`).
-_NAME = re.compile(rf"^run-(\d+)-([{''.join(VARIANTS)}])\.parquet$")
+_NAME = re.compile(rf"^run-(\d+)-({'|'.join(map(re.escape, VARIANTS))})\.parquet$")
 
 
 class StoreError(CampaignError):
