@@ -19,7 +19,7 @@ def vel(heading_deg, climb=0.0):
 GEOMETRIES = {  # name: (pA, vA, pB, vB)
     "head-on exact": ((0, 0, 150), vel(0), (2000, 0, 150), vel(180)),
     "head-on offset": ((0, 0, 150), vel(0), (2000, 3, 152), vel(180)),
-    "crossing": ((0, 0, 150), vel(0), (1000, -1000, 150), vel(90)),
+    "crossing exact": ((0, 0, 150), vel(0), (1000, -1000, 150), vel(90)),
     "crossing offset": ((0, 0, 150), vel(0), (1000, -1030, 140), vel(90)),
     "overtaking exact": ((0, 0, 150), vel(0), (-600, 0, 150), 1.4 * vel(0)),
     "overtaking offset": ((0, 0, 150), vel(0), (-600, 2, 149), 1.4 * vel(0)),
@@ -57,6 +57,12 @@ def test_ties_follow_the_rules_of_the_air_and_the_identities():
     b = resolution_senses(pB, vB, pA, vA, "bravo", "alpha")
     # the overtaking one (faster, behind) keeps the overtaken on its left: passes right
     np.testing.assert_allclose(b.keep_h, [0.0, -1.0], atol=1e-12)
+    # a 90 deg crossing with zero miss: each passes on the right of its relative
+    # velocity (A's, v_A - v_B, points South-East: it keeps B South-West, on its left)
+    pA, vA, pB, vB = (np.asarray(x, float) for x in GEOMETRIES["crossing exact"])
+    c = resolution_senses(pA, vA, pB, vB, "alpha", "bravo")
+    assert c.miss_h == pytest.approx(0.0, abs=1e-9)
+    np.testing.assert_allclose(c.keep_h, [-math.sqrt(0.5), -math.sqrt(0.5)], atol=1e-12)
     with pytest.raises(ValueError, match="own_id, other_id"):
         resolution_senses(pA, vA, pB, vB, "x", "x")
 
