@@ -16,6 +16,12 @@ packing everything afresh at every plan (``set_obstacles(static + aircraft)``, t
 path the closed loop used before), in the same run, and checks that both plan the same
 points. Both times include building the aircraft obstacles, as the closed loop does.
 
+The baseline planners (docs/baselines.md) on the same scenes of 1, 10 and 100 obstacles:
+the classic potential field (``ApfPlanner``) and the velocity obstacle
+(``VelocityObstaclePlanner``, 438 candidate velocities per point), ms per horizon and
+their ratio to the morphing planner's measured in the same run (``baseline_ms_per_horizon``,
+``baseline_ratio``).
+
 Usage: ``python benchmarks/planner.py [--json] [--repeat N]``. ``--json`` prints one JSON
 object with ``ms_per_horizon`` and ``loop_ms_per_horizon`` keyed by the obstacle count
 (as strings), ``speedup``, ``max_position_difference_m``, the moving-aircraft figures
@@ -35,12 +41,16 @@ import time
 import numpy as np
 
 from morphnav.navigation import Obstacle, StraightTrack
+from morphnav.navigation.apf import ApfPlanner
 from morphnav.navigation.planner import MovingPointPlanner
+from morphnav.navigation.velocity_obstacle import VelocityObstaclePlanner
 
 FT = 0.3048
 V_OD = 100 * 0.514444
 COUNTS = (1, 10, 100, 1000)
 MOVING = ((0, 1), (0, 4), (10, 1), (10, 4))  # (static obstacles, moving aircraft)
+BASELINES = {"apf": ApfPlanner, "vo": VelocityObstaclePlanner}
+BASELINE_COUNTS = (1, 10, 100)
 
 
 def scene(n: int, seed: int = 0) -> list[Obstacle]:
@@ -66,11 +76,12 @@ def scene(n: int, seed: int = 0) -> list[Obstacle]:
     return obs
 
 
-def make(obs, backend):
+def make(obs, backend, cls=MovingPointPlanner):
     track = StraightTrack((0.0, 0.0, 100.0), 0.0, 0.0, math.radians(45), 0.01 / FT,
                           math.radians(8), 0.005 / FT)
-    return MovingPointPlanner(obs, track, v_od=V_OD, phi_max=math.radians(60),
-                              gamma_rmax=math.radians(8), dt=0.1, horizon=20, backend=backend)
+    extra = {"backend": backend} if cls is MovingPointPlanner else {}
+    return cls(obs, track, v_od=V_OD, phi_max=math.radians(60), gamma_rmax=math.radians(8),
+               dt=0.1, horizon=20, **extra)
 
 
 def time_plan(pl, reps: int) -> tuple[float, object]:
@@ -147,6 +158,12 @@ def main() -> None:
         mov[key], packed[key] = round(ms_rows, 4), round(ms_packed, 4)
         mdiff[key] = float(np.abs(pts_rows - pts_packed).max())
     mspeed = {k: round(packed[k] / mov[k], 1) for k in mov}
+    base = {name: {} for name in BASELINES}
+    for n in BASELINE_COUNTS:
+        for name, cls in BASELINES.items():
+            ms, _ = time_plan(make(scene(n), None, cls), max(5, args.repeat // 10))
+            base[name][str(n)] = round(ms, 4)
+    ratio = {name: {k: round(v / vec[k], 1) for k, v in d.items()} for name, d in base.items()}
     growth = vec["1000"] / vec["100"]
     out = {
         "benchmark": "planner",
@@ -160,6 +177,8 @@ def main() -> None:
         "moving_packed_ms_per_plan": packed,
         "moving_speedup": mspeed,
         "moving_max_position_difference_m": mdiff,
+        "baseline_ms_per_horizon": base,
+        "baseline_ratio": ratio,
         "targets": {
             "under_1ms_at_100": vec["100"] < 1.0,
             "speedup_at_100_at_least_10": speedup["100"] >= 10.0,
@@ -182,6 +201,10 @@ def main() -> None:
     for k in mov:
         print(f"{k:>15s}  {mov[k]:19.3f}  {packed[k]:24.3f}  {mspeed[k]:5.1f}  "
               f"{mdiff[k]:.1e}")
+    print("baseline  obstacles  ms/horizon  x morphing")
+    for name, d in base.items():
+        for k, v in d.items():
+            print(f"{name:>8s}  {k:>9s}  {v:10.3f}  {ratio[name][k]:10.1f}")
     print("targets:", out["targets"])
 
 
