@@ -58,7 +58,7 @@ from typing import Any
 import numpy as np
 
 from morphnav.navigation.obstacles import Obstacle, ObstacleSet
-from morphnav.simulation.record import NMAC_HORIZONTAL, NMAC_VERTICAL, RunRecord
+from morphnav.simulation.record import RunRecord, SafetyLog
 
 __all__ = [
     "positions_neh", "clearance_series", "min_clearance", "min_separation",
@@ -199,23 +199,42 @@ def min_clearance(t, positions, obstacles: Sequence[Obstacle] | ObstacleSet
         ``t_s`` (time of the minimum) -- both None without finite samples.
     """
     obs = ObstacleSet(obstacles)
-    d = clearance_series(t, positions, obs)
-    return _min_per_obstacle(np.asarray(t, dtype=float).reshape(-1), d, obs)
+    t = np.asarray(t, dtype=float).reshape(-1)
+    return _clearance_entries(_clearance_log(t, clearance_series(t, positions, obs), obs),
+                              0, obs)
 
 
-def _min_per_obstacle(t: np.ndarray, d: np.ndarray, obs: ObstacleSet) -> list[dict[str, Any]]:
-    out = []
-    for j, o in enumerate(obs.obstacles):
-        dj = d[:, j]
-        ok = np.isfinite(dj)
-        if ok.any():
-            k = int(np.argmin(np.where(ok, dj, np.inf)))
-            m, tm = float(dj[k]), float(t[k])
-        else:
-            m = tm = None
-        out.append({"obstacle": j, "name": o.name, "kind": o.kind,
-                    "min_clearance_m": m, "t_s": tm})
-    return out
+# The minima of samples are taken by the SafetyLog the closed loop fills at every plant
+# step: one definition of the closest approach, the NMAC and the clearance.
+def _clearance_log(t: np.ndarray, d: np.ndarray, obs: ObstacleSet) -> SafetyLog:
+    """A one-aircraft :class:`SafetyLog` of clearances ``d`` (n, n_obstacles), m, at ``t``."""
+    log = SafetyLog(1, obs.n)
+    log.observe(t, np.zeros((t.size, 1, 3)), d[:, None, :])
+    return log
+
+
+def _clearance_entries(log: SafetyLog, i: int, obs: ObstacleSet) -> list[dict[str, Any]]:
+    return [{"obstacle": j, "name": o.name, "kind": o.kind,
+             "min_clearance_m": _opt(log.clearance[i, j]), "t_s": _opt(log.clearance_t[i, j])}
+            for j, o in enumerate(obs.obstacles)]
+
+
+def _pair_log(t_a, pos_a, t_b, pos_b, decimals: int = 9) -> SafetyLog:
+    """A two-aircraft :class:`SafetyLog` over the pair's common sample times."""
+    t, d = separation_vectors(t_a, pos_a, t_b, pos_b, decimals=decimals)
+    log = SafetyLog(2, 0)
+    log.observe(t, None, rel=d[:, None, :])
+    return log
+
+
+def _pair_entry(log: SafetyLog, k: int) -> dict[str, Any]:
+    return {"min_separation_m": _opt(log.separation[k]),
+            "horizontal_at_cpa_m": _opt(log.horizontal_at_cpa[k]),
+            "vertical_at_cpa_m": _opt(log.vertical_at_cpa[k]),
+            "t_s": _opt(log.separation_t[k]),
+            "min_horizontal_m": _opt(log.min_horizontal[k]),
+            "min_vertical_m": _opt(log.min_vertical[k]), "nmac": bool(log.nmac[k]),
+            "nmac_t_s": _opt(log.nmac_t[k])}
 
 
 def separation_vectors(t_a, pos_a, t_b, pos_b, *, decimals: int = 9):
@@ -259,23 +278,9 @@ def min_separation(t_a, pos_a, t_b, pos_b, *, decimals: int = 9) -> dict[str, An
         ``min_separation_m`` (3-D), ``horizontal_at_cpa_m`` and ``vertical_at_cpa_m``
         (``|dH|``) at the closest approach, ``t_s``; all None when no time is shared.
     """
-    return _closest(*separation_vectors(t_a, pos_a, t_b, pos_b, decimals=decimals))
-
-
-def _closest(t, d) -> dict[str, float | None]:
-    none = {"min_separation_m": None, "horizontal_at_cpa_m": None,
-            "vertical_at_cpa_m": None, "t_s": None}
-    if t.size == 0:
-        return none
-    dist = np.linalg.norm(d, axis=1)
-    ok = np.isfinite(dist)
-    if not ok.any():
-        return none
-    k = int(np.argmin(np.where(ok, dist, np.inf)))
-    return {"min_separation_m": float(dist[k]),
-            "horizontal_at_cpa_m": float(np.hypot(d[k, 0], d[k, 1])),
-            "vertical_at_cpa_m": float(abs(d[k, 2])),
-            "t_s": float(t[k])}
+    e = _pair_entry(_pair_log(t_a, pos_a, t_b, pos_b, decimals), 0)
+    return {k: e[k] for k in ("min_separation_m", "horizontal_at_cpa_m", "vertical_at_cpa_m",
+                              "t_s")}
 
 
 def track_deviation(cross_track, vertical_track) -> dict[str, float | None]:
@@ -539,19 +544,6 @@ def _n_aircraft(record: RunRecord) -> int:
     return max(len(record.aircraft_names), n_ids)
 
 
-def _pair_from_samples(ta, pa, tb, pb) -> dict[str, Any]:
-    t, d = separation_vectors(ta, pa, tb, pb)
-    out = _closest(t, d)
-    h = np.hypot(d[:, 0], d[:, 1])
-    v = np.abs(d[:, 2])
-    inside = (h < NMAC_HORIZONTAL) & (v < NMAC_VERTICAL)
-    out.update({"min_horizontal_m": float(np.nanmin(h)) if h.size else None,
-                "min_vertical_m": float(np.nanmin(v)) if v.size else None,
-                "nmac": bool(inside.any()),
-                "nmac_t_s": float(t[np.argmax(inside)]) if inside.any() else None})
-    return out
-
-
 def safety_summary(record: RunRecord) -> dict[str, Any]:
     """The safety minima of a run: per aircraft and obstacle, per aircraft pair.
 
@@ -575,19 +567,9 @@ def safety_summary(record: RunRecord) -> dict[str, Any]:
     n_ac = _n_aircraft(record)
     log = record.safety
     if log is not None:
-        clear = []
-        for i in range(n_ac):
-            clear.append([{"obstacle": j, "name": o.name, "kind": o.kind,
-                           "min_clearance_m": _opt(log.clearance[i, j]),
-                           "t_s": _opt(log.clearance_t[i, j])}
-                          for j, o in enumerate(obs.obstacles)])
-        pairs = [{"aircraft": [a, b], "min_separation_m": _opt(log.separation[k]),
-                  "horizontal_at_cpa_m": _opt(log.horizontal_at_cpa[k]),
-                  "vertical_at_cpa_m": _opt(log.vertical_at_cpa[k]),
-                  "t_s": _opt(log.separation_t[k]),
-                  "min_horizontal_m": _opt(log.min_horizontal[k]),
-                  "min_vertical_m": _opt(log.min_vertical[k]), "nmac": bool(log.nmac[k]),
-                  "nmac_t_s": _opt(log.nmac_t[k])} for k, (a, b) in enumerate(log.pairs)]
+        clear = [_clearance_entries(log, i, obs) for i in range(n_ac)]
+        pairs = [{"aircraft": [a, b], **_pair_entry(log, k)}
+                 for k, (a, b) in enumerate(log.pairs)]
         return {"source": "plant_steps", "steps": int(log.steps), "clearance": clear,
                 "pairs": pairs}
     cols = record.columns
@@ -604,8 +586,9 @@ def safety_summary(record: RunRecord) -> dict[str, Any]:
         pos = positions_neh({k: np.asarray(v)[rows] for k, v in cols.items()}) if has_pos \
             else np.empty((0, 3))
         tracks.append((t, pos))
-        clear.append(_min_per_obstacle(t, d_all[rows], obs) if has_pos else [])
-    pairs = [{"aircraft": [a, b], **_pair_from_samples(*tracks[a], *tracks[b])}
+        clear.append(_clearance_entries(_clearance_log(t, d_all[rows], obs), 0, obs)
+                     if has_pos else [])
+    pairs = [{"aircraft": [a, b], **_pair_entry(_pair_log(*tracks[a], *tracks[b]), 0)}
              for a in range(n_ac) for b in range(a + 1, n_ac)]
     return {"source": "samples", "steps": int(t_all.size), "clearance": clear,
             "pairs": pairs}
