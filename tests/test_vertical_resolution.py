@@ -13,7 +13,12 @@ import math
 import numpy as np
 import pytest
 
-from morphnav.navigation.coordination import VerticalResolution
+from morphnav.navigation.coordination import (
+    TURN_RATE_BASELINE,
+    VerticalResolution,
+    _arc,
+    turning_cpa,
+)
 
 FT = 0.3048
 V_MISS, RATE, LOOK, H_MISS = 200 * FT, 5.08, 30.0, 1000 * FT
@@ -199,3 +204,73 @@ def test_serving_names_the_conflicts_the_manoeuvre_resolves():
     others[1] = ("charlie", np.array([2000, 0, 430.0]), vel(180))
     assert a.update(pA, vA, others) == (-1, 0.0)
     assert a.serving == set()
+
+
+# ---------------------------------------------------------------- turning aircraft
+
+
+def test_an_arc_is_the_circle_of_radius_speed_over_turn_rate():
+    # given 50 m/s North, turning right (towards East) at 3 deg/s
+    w = math.radians(3.0)
+    r = 50.0 / w
+    quarter, full = math.pi / 2 / w, 2 * math.pi / w
+    p = _arc(np.array([0.0, 0.0, 100.0]), (50.0, 0.0, 2.0), w, np.array([quarter, full]))
+    # then a quarter turn ends (r, r) away, a full one back at the start; the climb holds
+    np.testing.assert_allclose(p[0], [r, r, 100.0 + 2.0 * quarter], atol=1e-9)
+    np.testing.assert_allclose(p[1, :2], [0.0, 0.0], atol=1e-9)
+    # and without a turn, the same point as flying straight
+    np.testing.assert_allclose(_arc(np.zeros(3), (30.0, 40.0, 0.0), 0.0, np.array([2.0])),
+                               [[60.0, 80.0, 0.0]])
+
+
+W_INTRUDER = -math.radians(3.0)  # rad/s: turning left at 3 deg/s
+
+
+def intruder_on_an_arc(tau, meet, speed=50.0, course_meet=270.0, w=W_INTRUDER):
+    """An intruder ``tau`` s from the point it meets at ``meet`` (negative: before),
+    turning at ``w`` rad/s, its position (m) and ground velocity (m/s)."""
+    c = math.radians(course_meet)
+    p = _arc(np.asarray(meet, float), (speed * math.cos(c), speed * math.sin(c), 0.0), w,
+             np.array([tau]))[0]
+    ck = c + w * tau
+    return p, np.array([speed * math.cos(ck), speed * math.sin(ck), 0.0])
+
+
+def test_a_turning_intruder_is_seen_on_its_arc_not_on_its_tangent():
+    # given the own aircraft North at 50 m/s and an intruder turning at 3 deg/s that meets
+    # it 1000 m North at t = 20 s; flying straight from t = 0 it would pass far wide
+    meet = (1000.0, 0.0, 150.0)
+    p0, v0 = intruder_on_an_arc(-20.0, meet)
+    own_p, own_v = np.array([0.0, 0.0, 150.0]), vel(0.0)
+    t_arc, miss_arc, dh = turning_cpa(own_p, own_v, 0.0, p0, v0, -math.radians(3.0), 30.0)
+    assert t_arc == pytest.approx(20.0, abs=0.25) and miss_arc < 15.0 and dh == 0.0
+    straight = VerticalResolution("own", 61.0, 5.0, 30.0, 305.0)
+    assert straight.update(own_p, own_v, [("intr", p0, v0)]) is None  # no time: no turn
+    # when both are followed in time (updates every 0.1 s)
+    res = VerticalResolution("own", 61.0, 5.0, 30.0, 305.0)
+    declared = None
+    for k in range(40):
+        t = 0.1 * k
+        p, v = intruder_on_an_arc(t - 20.0, meet)
+        act = res.update(own_p + own_v * t, own_v, [("intr", p, v)], t)
+        if act is not None and declared is None:
+            declared = t
+    # then the conflict is declared once the turn is seen (half the rate baseline), with
+    # the turn rate measured
+    assert declared is not None and declared <= 0.5 * TURN_RATE_BASELINE + 0.1 + 1e-9
+    assert res.turn_rates["intr"] == pytest.approx(-math.radians(3.0), rel=1e-6)
+    assert res.turn_rates["own"] == pytest.approx(0.0, abs=1e-12)
+
+
+def test_straight_flight_is_predicted_as_before():
+    # given two straight aircraft followed in time: no turn, the straight-line CPA decides
+    a, b = VerticalResolution("a", 61.0, 5.0, 30.0, 305.0), VerticalResolution("a", 61.0,
+                                                                                5.0, 30.0,
+                                                                                305.0)
+    pb, vb = np.array([2000.0, 50.0, 160.0]), vel(180.0)
+    for k in range(30):
+        t = 0.1 * k
+        pa = np.array([0.0, 0.0, 150.0]) + vel(0.0) * t
+        assert a.update(pa, vel(0.0), [("b", pb + vb * t, vb)], t) == \
+            b.update(pa, vel(0.0), [("b", pb + vb * t, vb)])
+    assert a.turn_rates == {"a": 0.0, "b": 0.0}

@@ -44,10 +44,62 @@ from typing import NamedTuple
 import numpy as np
 
 __all__ = ["Senses", "resolution_senses", "oriented_obstacle", "TIE_DISTANCE",
-           "VerticalResolution"]
+           "VerticalResolution", "turning_cpa", "TURN_RATE_MIN"]
 
 #: Predicted miss distance (m) below which a sense is a tie and the tie rules decide.
 TIE_DISTANCE = 1.0
+#: Turn rate (rad/s) above which an aircraft is predicted along its arc (0.5 deg/s).
+TURN_RATE_MIN = math.radians(0.5)
+#: Time step (s) of the arc prediction's search for the closest approach.
+_ARC_STEP = 0.25
+#: Baseline (s) of the turn-rate estimate: the course change over about this long (a
+#: tenth of a second of turbulence-driven course noise is not a turn).
+TURN_RATE_BASELINE = 2.0
+
+
+def _arc(p, v, omega: float, tau: np.ndarray) -> np.ndarray:
+    """Positions (len(tau), 3), m, of an aircraft at ``p`` (m) flying ``v`` (m/s) and
+    turning at ``omega`` (rad/s, heading rate, positive towards East from North) with its
+    speed and vertical rate held, ``tau`` (s) from now."""
+    vn, ve, vh = (float(x) for x in v)
+    out = np.empty((tau.size, 3))
+    if abs(omega) < 1e-9:
+        out[:, 0], out[:, 1] = p[0] + vn * tau, p[1] + ve * tau
+    else:
+        s, c = np.sin(omega * tau), np.cos(omega * tau)
+        # the horizontal velocity rotated by omega tau, integrated
+        out[:, 0] = p[0] + (vn * s - ve * (1.0 - c)) / omega
+        out[:, 1] = p[1] + (ve * s + vn * (1.0 - c)) / omega
+    out[:, 2] = p[2] + vh * tau
+    return out
+
+
+def turning_cpa(p_own, v_own, omega_own: float, p_other, v_other, omega_other: float,
+                horizon: float) -> tuple[float, float, float]:
+    """The horizontal closest approach of two aircraft flying arcs at their turn rates.
+
+    Parameters
+    ----------
+    p_own, v_own, p_other, v_other : array_like, shape (3,)
+        Positions (N, E, H), m, and ground velocities, m/s.
+    omega_own, omega_other : float
+        Turn rates (heading rates), rad/s.
+    horizon : float
+        How far ahead to look, s.
+
+    Returns
+    -------
+    t_cpa, miss_h, dh : float
+        The time (s, in ``[0, horizon]``, on a grid of 0.25 s) of the smallest horizontal
+        distance, that distance (m) and the other's height above the own aircraft then,
+        were the own aircraft to hold its height (m).
+    """
+    tau = np.arange(0.0, horizon + 0.5 * _ARC_STEP, _ARC_STEP)
+    a = _arc(np.asarray(p_own, float), v_own, omega_own, tau)
+    b = _arc(np.asarray(p_other, float), v_other, omega_other, tau)
+    h = np.hypot(b[:, 0] - a[:, 0], b[:, 1] - a[:, 1])
+    k = int(np.argmin(h))
+    return float(tau[k]), float(h[k]), float(b[k, 2] - float(p_own[2]))
 
 
 class Senses(NamedTuple):
@@ -244,13 +296,40 @@ class VerticalResolution:
         self.horizontal_miss = float(horizontal_miss)
         self.locked: dict[str, int] = {}  # other id -> own sense (+1 climb, -1 descend)
         self.serving: set[str] = set()  # the conflicts the current manoeuvre resolves
+        self._course: dict[str, list[tuple[float, float]]] = {}  # id -> [(t, course)]
+        self.turn_rates: dict[str, float] = {}  # id -> heading rate (rad/s), own included
 
     def reset(self) -> None:
-        """Forget every conflict."""
+        """Forget every conflict and every turn rate."""
         self.locked.clear()
         self.serving.clear()
+        self._course.clear()
+        self.turn_rates.clear()
 
-    def update(self, p_own, v_own, others) -> tuple[int, float] | None:
+    def _turn_rate(self, oid: str, v, t: float | None) -> float:
+        """The heading rate (rad/s) of ``oid``: its course change over the last
+        :data:`TURN_RATE_BASELINE` s of updates (0 without a time, or before half that
+        baseline is seen)."""
+        if t is None:
+            return 0.0
+        course = math.atan2(float(v[1]), float(v[0]))
+        hist = self._course.setdefault(oid, [])
+        if hist and t <= hist[-1][0]:
+            hist.clear()  # time went back: a new run
+        hist.append((t, course))
+        while len(hist) > 2 and t - hist[1][0] >= TURN_RATE_BASELINE:
+            hist.pop(0)
+        t0, c0 = hist[0]
+        if t - t0 < 0.5 * TURN_RATE_BASELINE:
+            return 0.0
+        total, prev = 0.0, c0
+        for _, c in hist[1:]:  # unwrapped course change
+            total += (c - prev + math.pi) % (2.0 * math.pi) - math.pi
+            prev = c
+        self.turn_rates[oid] = total / (t - t0)
+        return self.turn_rates[oid]
+
+    def update(self, p_own, v_own, others, t: float | None = None) -> tuple[int, float] | None:
         """Advance the conflicts and return the manoeuvre, or None when there is none.
 
         Parameters
@@ -259,6 +338,12 @@ class VerticalResolution:
             Own position (N, E, H), m, and ground velocity, m/s.
         others : iterable of (str, array_like, array_like)
             Each other aircraft's identity, position (m) and ground velocity (m/s).
+        t : float, optional
+            The time of the update, s. Given, each aircraft's turn rate is estimated from
+            its course at successive updates, and a conflict with an aircraft that turns
+            (either one, faster than :data:`TURN_RATE_MIN`) is declared from the
+            closest approach along their arcs (:func:`turning_cpa`) instead of straight
+            lines.
 
         Returns
         -------
@@ -268,12 +353,19 @@ class VerticalResolution:
         """
         conflicts = []  # (time to CPA, own sense, height needed, other id)
         p_own = np.asarray(p_own, dtype=float)
+        w_own = self._turn_rate(self.own_id, v_own, t)
         for oid, p, v in others:
             s = resolution_senses(p_own, v_own, p, v, self.own_id, oid)
             p = np.asarray(p, dtype=float)
             range_h = math.hypot(float(p[0] - p_own[0]), float(p[1] - p_own[1]))
             # the gap at CPA if the own aircraft held its height from now
             mv_hold = float(p[2] - p_own[2]) + float(v[2]) * s.t_cpa
+            w = self._turn_rate(oid, v, t)
+            if max(abs(w), abs(w_own)) > TURN_RATE_MIN:  # a turn: CPA along the arcs
+                t_arc, miss_arc, dh = turning_cpa(p_own, v_own, w_own, p, v, w,
+                                                  self.lookahead)
+                s = s._replace(t_cpa=t_arc, miss_h=miss_arc, diverging=t_arc == 0.0)
+                mv_hold = dh
             sense = self.locked.get(oid)
             if sense is not None and s.diverging and range_h > self.horizontal_miss:
                 del self.locked[oid]

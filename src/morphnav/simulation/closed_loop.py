@@ -295,7 +295,7 @@ class ClosedLoop:
             act = None
             if c.resolution is not None:  # first: it decides who the field still sees
                 _, p_own, v_own = states[i]
-                act = c.resolution.update(p_own, v_own, states[:i] + states[i + 1:])
+                act = c.resolution.update(p_own, v_own, states[:i] + states[i + 1:], t)
             if c.spec.mutual_avoidance and len(self.craft) > 1:
                 c.planner.set_moving(self._others_as_obstacles(i, states))  # seen: once
             plan = c.planner.plan(c.mp, c.mp_v, t0=t, n=n, commit=self.plan_every)
