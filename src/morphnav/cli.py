@@ -306,12 +306,17 @@ def _load(path: Path, as_json: bool = False, sets: list[str] | None = None):
     try:
         return check_scenario_file(path, sets or ())
     except ScenarioError as exc:
-        for line in exc.problems:  # escaped: messages name tables such as [origin]
-            err.print(f"[bold red]error:[/] {escape(line)}", highlight=False, soft_wrap=True)
-        if as_json:
-            print(json.dumps({"file": str(path), "valid": False,
-                              "problems": list(exc.problems)}, indent=2))
-        raise typer.Exit(2) from None
+        _refuse(path, exc.problems, as_json)
+
+
+def _refuse(path: Path, problems, as_json: bool, **extra) -> None:
+    """Print every problem (and with ``as_json`` the JSON verdict), exit 2."""
+    for line in problems:  # escaped: messages name tables such as [origin]
+        err.print(f"[bold red]error:[/] {escape(line)}", highlight=False, soft_wrap=True)
+    if as_json:
+        print(json.dumps({"file": str(path), "valid": False, **extra,
+                          "problems": list(problems)}, indent=2))
+    raise typer.Exit(2) from None
 
 
 ScenarioArg = Annotated[Path, typer.Argument(help="scenario TOML file")]
@@ -351,12 +356,7 @@ def _validate_campaign(path: Path, sets: list[str] | None, quiet: bool, json_: b
     try:
         camp = load_campaign(path, overrides=tuple(sets or ()))
     except CampaignError as exc:
-        for line in exc.problems:
-            err.print(f"[bold red]error:[/] {escape(line)}", highlight=False, soft_wrap=True)
-        if json_:
-            print(json.dumps({"file": str(path), "valid": False, "kind": "campaign",
-                              "problems": list(exc.problems)}, indent=2))
-        raise typer.Exit(2) from None
+        _refuse(path, exc.problems, json_, kind="campaign")
     if json_:
         print(json.dumps({"file": str(path), "valid": True, "kind": "campaign",
                           "campaign": camp.name, "runs": camp.runs,

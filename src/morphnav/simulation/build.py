@@ -15,7 +15,7 @@ from morphnav.simulation.scenario import Aircraft, ObstacleSpec, Scenario, Scena
 from morphnav.wind import ConstantWind, DrydenTurbulence, WindFront, WindSum
 
 __all__ = ["build_obstacle", "build_obstacles", "build_tracks", "TrackRule", "build_wind",
-           "plant_airframe", "jsbsim_start", "aircraft_seeds"]
+           "plant_airframe", "jsbsim_start", "trimmed_jsbsim", "aircraft_seeds"]
 
 
 def _safety(spec: ObstacleSpec, axis: str, radius: float) -> float:
@@ -187,22 +187,30 @@ def jsbsim_start(scenario: Scenario, index: int, wind) -> tuple:
     ------
     JSBSimError, JSBSimTrimError
         The aircraft cannot be loaded, set up or trimmed; the message starts with
-        ``aircraft[index]``.
+        ``aircraft[index]`` (:func:`trimmed_jsbsim` raises them unprefixed).
     """
-    from morphnav.dynamics.jsbsim_plant import JSBSimError, JSBSimPlant, LocalFrame
+    from morphnav.dynamics.jsbsim_plant import JSBSimError
+
+    try:
+        return trimmed_jsbsim(scenario, index, wind)
+    except JSBSimError as exc:  # name the aircraft
+        sep = "." if str(exc).startswith("plant.") else ": "
+        raise type(exc)(f"aircraft[{index}]{sep}{exc}") from None
+
+
+def trimmed_jsbsim(scenario: Scenario, index: int, wind) -> tuple:
+    """:func:`jsbsim_start` with JSBSim's own messages (for callers that name the field
+    themselves); the same ``(plant, x0, u0)`` (SI) and errors."""
+    from morphnav.dynamics.jsbsim_plant import JSBSimPlant, LocalFrame
 
     spec = scenario.aircraft[index]
     ini = spec.initial
     n0, e0, h0 = ini.position
     og = scenario.origin
-    try:
-        frame = LocalFrame() if og is None else LocalFrame(og.latitude, og.longitude,
-                                                           og.altitude)
-        plant = JSBSimPlant(spec.plant.aircraft, scenario.timing.plant_step,
-                            path=spec.plant.path, frame=frame)
-        x0, u0 = plant.trim(ini.position, ini.airspeed, ini.heading, ini.flight_path,
-                            wind.velocity(0.0, np.array([n0, e0, -h0])))
-    except JSBSimError as exc:  # name the aircraft
-        sep = "." if str(exc).startswith("plant.") else ": "
-        raise type(exc)(f"aircraft[{index}]{sep}{exc}") from None
+    frame = LocalFrame() if og is None else LocalFrame(og.latitude, og.longitude,
+                                                       og.altitude)
+    plant = JSBSimPlant(spec.plant.aircraft, scenario.timing.plant_step,
+                        path=spec.plant.path, frame=frame)
+    x0, u0 = plant.trim(ini.position, ini.airspeed, ini.heading, ini.flight_path,
+                        wind.velocity(0.0, np.array([n0, e0, -h0])))
     return plant, x0, u0

@@ -540,24 +540,26 @@ class ClosedLoop:
             f()
             y = f.outputs[0]
             for s in range(min(first, len(times))):
-                x = states[s, i]
-                why = envelope_violation(c.airframe, y[IY["airspeed"], s], y[IY["alpha"], s],
-                                         x[6], -x[11])
-                if why:
-                    first = s
-                    event = Event("envelope", float(times[s]), i, f"{c.spec.name}: {why}")
+                e = self._envelope_event(i, float(times[s]), states[s, i], y[:, s])
+                if e is not None:
+                    first, event = s, e
                     break
         return (first, event) if event is not None else (-1, None)
 
     def _envelope(self, t: float) -> Event | None:
         """The first aircraft outside the flight envelope at ``t`` (s), or None."""
         for i, c in enumerate(self.craft):
-            x, y = c.plant.x, c.y_now
-            why = envelope_violation(c.airframe, y[IY["airspeed"]], y[IY["alpha"]], x[6],
-                                     -x[11])
-            if why:
-                return Event("envelope", t, i, f"{c.spec.name}: {why}")
+            e = self._envelope_event(i, t, c.plant.x, c.y_now)
+            if e is not None:
+                return e
         return None
+
+    def _envelope_event(self, i: int, t: float, x, y) -> Event | None:
+        """Aircraft ``i``'s envelope event at ``t`` (s) from its state ``x`` and outputs
+        ``y`` (SI), or None inside the envelope."""
+        c = self.craft[i]
+        why = envelope_violation(c.airframe, y[IY["airspeed"]], y[IY["alpha"]], x[6], -x[11])
+        return None if not why else Event("envelope", t, i, f"{c.spec.name}: {why}")
 
     def _record(self, rows: dict, t: float, clear) -> None:
         for i, c in enumerate(self.craft):

@@ -14,7 +14,7 @@ checked here, for every aircraft, and every problem is reported with its field p
 - the NMPC's ``bank_max`` does not stall the airframe at ``v_od``
   (``V_s / sqrt(cos bank_max) <= v_od``);
 - a JSBSim plant is loaded and trimmed at the initial condition, in the start's wind, by
-  the run's own call (:func:`~morphnav.simulation.build.jsbsim_start`);
+  the run's own call (:func:`~morphnav.simulation.build.trimmed_jsbsim`);
 - obstacles, tracks and winds are built as the run builds them.
 
 The NMPC is not compiled here (it takes seconds; its inputs are the settings above).
@@ -44,8 +44,8 @@ from morphnav.simulation.build import (
     build_obstacle,
     build_tracks,
     build_wind,
-    jsbsim_start,
     plant_airframe,
+    trimmed_jsbsim,
 )
 from morphnav.simulation.scenario import Scenario, ScenarioError, load_scenario
 from morphnav.units import format_quantity
@@ -212,7 +212,7 @@ def _plant_problems(scenario: Scenario, i: int, af: Airframe, where: str,
                     seed: int) -> list[str]:
     """What would stop the run from building this aircraft's plant (as the loop builds it):
     the scaled plant airframe, or the JSBSim aircraft loaded and trimmed at its start
-    (:func:`~morphnav.simulation.build.jsbsim_start`, the run's own call)."""
+    (:func:`~morphnav.simulation.build.trimmed_jsbsim`, the run's own call)."""
     from morphnav.dynamics.jsbsim_plant import JSBSimError, JSBSimTrimError
 
     spec = scenario.aircraft[i]
@@ -225,16 +225,14 @@ def _plant_problems(scenario: Scenario, i: int, af: Airframe, where: str,
         except ValueError:
             return []  # reported with the wind
         try:
-            jsbsim_start(scenario, i, wind)
+            trimmed_jsbsim(scenario, i, wind)
         except JSBSimTrimError as exc:
             ini = spec.initial
-            detail = str(exc).split(": ", 1)[-1]
             return [f"{where}.initial: JSBSim cannot trim the {spec.plant.aircraft} at "
-                    f"{_kt(ini.airspeed)} and a {_deg(ini.flight_path)} flight path "
-                    f"({detail})"]
+                    f"{_kt(ini.airspeed)} and a {_deg(ini.flight_path)} flight path ({exc})"]
         except JSBSimError as exc:
-            rest = str(exc).split("]", 1)[-1]
-            return [f"{where}{rest if rest.startswith('.') else '.plant' + rest}"]
+            sep = "." if str(exc).startswith("plant.") else ".plant: "
+            return [f"{where}{sep}{exc}"]
         return []
     try:
         plant_airframe(spec, af, where)
