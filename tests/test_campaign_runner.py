@@ -195,3 +195,44 @@ def test_a_kept_controller_flies_a_run_exactly_as_a_new_one(campaign_file):
     for k, v in fresh.columns.items():
         if k != "nmpc_time":
             assert np.array_equal(v, reused.columns[k]), k
+
+
+def test_a_campaign_flown_by_another_morphnav_is_not_resumed_silently(two_workers,
+                                                                     campaign_file, tmp_path):
+    import shutil
+
+    import pyarrow.parquet as pq
+
+    from morphnav.campaign.metrics import software_label
+    from morphnav.campaign.report import notes
+
+    # given the finished 8-run campaign, two of its runs relabelled as flown by another
+    # morphnav
+    out2, _ = two_workers
+    out = tmp_path / "mixed"
+    shutil.copytree(out2, out)
+    other = "morphnav 0.0.1 (0123abc)"
+    for run in (2, 5):
+        path = out / "runs" / f"run-{run:06d}-m.parquet"
+        t = pq.read_table(path)
+        col = t.schema.get_field_index("software")
+        pq.write_table(t.set_column(col, "software", [[other]]), path)
+    # when it is resumed with more runs to fly, then it is refused, naming both versions,
+    # and nothing is flown
+    with pytest.raises(StoreError) as err:
+        cli_run(campaign_file, out, runs=9, workers=1, progress=False)
+    (msg,) = err.value.problems
+    assert f"2 by {other}" in msg and f"this is {software_label()}" in msg
+    assert "--allow-mixed-software" in msg
+    assert len(list((out / "runs").glob("run-*.parquet"))) == 8
+    # and a finished campaign (nothing to fly) is reported, its summary listing both
+    # versions and warning that the numbers mix them
+    summary = cli_run(campaign_file, out, workers=1, progress=False)
+    assert summary["run"]["flown"] == 0
+    assert summary["software"] == sorted([other, software_label()])
+    assert any("2 morphnav versions" in n and "mix" in n for n in notes(summary))
+    # when it is allowed, the ninth run is flown by this morphnav
+    summary = cli_run(campaign_file, out, runs=9, workers=1, progress=False,
+                      allow_mixed_software=True)
+    assert summary["run"]["flown"] == 1 and summary["finished"] == 9
+    assert RunStore(out).read().to_pylist()[8]["software"] == software_label()

@@ -621,6 +621,10 @@ def campaign(file: Annotated[Path, typer.Argument(help="campaign TOML file")],
              dashboard: Annotated[bool, typer.Option("--dashboard", help="serve Dask's "
                                                      "dashboard (local cluster; needs "
                                                      "bokeh)")] = False,
+             allow_mixed_software: Annotated[bool, typer.Option(
+                 "--allow-mixed-software", help="resume --out although some of its runs "
+                 "were flown by another morphnav version or commit (refused otherwise)")
+             ] = False,
              units: UnitsOpt = "si", set_: SetOpt = None, quiet: QuietOpt = False,
              json_: JsonSummaryOpt = False) -> None:
     """Fly a Monte Carlo campaign of randomized encounters (resumable), then report."""
@@ -632,7 +636,8 @@ def campaign(file: Annotated[Path, typer.Argument(help="campaign TOML file")],
     kinds = _fail_on(fail_on)
     summary = _campaign_call(cli_run, file, out_dir, runs=runs, workers=workers,
                              scheduler=scheduler, progress=not quiet, units=units,
-                             overrides=tuple(set_ or ()), dashboard=dashboard)
+                             overrides=tuple(set_ or ()), dashboard=dashboard,
+                             allow_mixed_software=allow_mixed_software)
     if json_:
         print(json.dumps(summary, indent=2))
     hit = _failed_on(kinds, campaign_outcomes(summary))

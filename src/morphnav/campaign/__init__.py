@@ -68,9 +68,9 @@ def cli_run(path: str | Path, out: str | Path | None = None, runs: int | None = 
             workers: int | None = None, scheduler: str | None = None,
             progress: bool = True, units: str | None = None,
             overrides: list[str] | tuple[str, ...] = (),
-            dashboard: bool = False) -> dict[str, Any]:
+            dashboard: bool = False, allow_mixed_software: bool = False) -> dict[str, Any]:
     """``morphnav campaign FILE --out DIR [--runs N] [--workers K] [--scheduler ADDRESS]
-    [--dashboard]``.
+    [--dashboard] [--allow-mixed-software]``.
 
     Validates the campaign, flies its unfinished runs (resuming what ``out`` holds) on a
     local Dask cluster of ``workers`` processes (default: the cores) or on the cluster at
@@ -99,6 +99,9 @@ def cli_run(path: str | Path, out: str | Path | None = None, runs: int | None = 
     dashboard : bool
         Serve Dask's dashboard on the local cluster (off by default; needs ``bokeh``,
         ``pip install 'morphnav[dashboard]'``); its address is printed.
+    allow_mixed_software : bool
+        Resume ``out`` although some of its runs were flown by another morphnav version
+        or commit (refused otherwise; the report lists every version and warns).
 
     Returns
     -------
@@ -115,7 +118,8 @@ def cli_run(path: str | Path, out: str | Path | None = None, runs: int | None = 
         lists every problem with its field path and rule.
     StoreError
         (a ``CampaignError``) ``out`` holds another campaign, or a live campaign runs in
-        it.
+        it, or (without ``allow_mixed_software``) its finished runs were flown by another
+        morphnav.
     CampaignError
         ``scheduler`` cannot be reached within a few seconds (named), or ``dashboard``
         without bokeh installed.
@@ -156,10 +160,11 @@ def cli_run(path: str | Path, out: str | Path | None = None, runs: int | None = 
         bar, update = _rich_progress(camp.name)
         with bar:
             result = run(camp, out, workers=workers, scheduler=scheduler, progress=update,
-                         warn=warn, dashboard=dashboard)
+                         warn=warn, dashboard=dashboard,
+                         allow_mixed_software=allow_mixed_software)
     else:
         result = run(camp, out, workers=workers, scheduler=scheduler, warn=warn,
-                     dashboard=dashboard)
+                     dashboard=dashboard, allow_mixed_software=allow_mixed_software)
     summary = cli_report(out, echo=progress, units=units)
     summary["run"] = {"total": result.total, "skipped": result.skipped,
                       "flown": result.flown, "wall_s": result.wall_s,

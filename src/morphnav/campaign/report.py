@@ -658,7 +658,8 @@ def _write_worst(root: Path, store: RunStore, camp, summary: dict) -> None:
 
 
 def notes(summary: dict) -> list[str]:
-    """The campaign's warnings, plus runs without a result (to fly again)."""
+    """The campaign's warnings, plus runs without a result (to fly again) and runs flown
+    by more than one morphnav."""
     out = list(summary["warnings"])
     if summary["lost_workers"]:
         out.append(f"runs {summary['lost_workers']}: their workers were lost (no result, "
@@ -666,6 +667,9 @@ def notes(summary: dict) -> list[str]:
     for name in summary["corrupt_run_files"]:
         out.append(f"runs/{name}: not a readable run file (not counted); run the campaign "
                    "again to fly it")
+    if len(summary["software"]) > 1:
+        out.append(f"the runs were flown by {len(summary['software'])} morphnav versions "
+                   f"({'; '.join(summary['software'])}): the numbers mix them")
     return out
 
 

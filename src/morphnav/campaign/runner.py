@@ -34,7 +34,7 @@ from typing import Any
 
 from morphnav.campaign.dispersions import dispersed_data, unmitigated
 from morphnav.campaign.spec import Campaign
-from morphnav.campaign.store import PLANNER_VARIANTS, UNFINISHED, VARIANTS, RunStore
+from morphnav.campaign.store import PLANNER_VARIANTS, UNFINISHED, VARIANTS, RunStore, StoreError
 
 __all__ = ["fly_run", "ControllerPool", "run_campaign", "CampaignResult", "WORKER_ENV",
            "local_cluster", "connect", "CONNECT_TIMEOUT", "variant_codes", "with_planner"]
@@ -244,7 +244,8 @@ def run_campaign(camp: Campaign, out, *, workers: int | None = None,
                  scheduler: str | None = None,
                  progress: Callable[[int, int, float, int], None] | None = None,
                  client=None, warn: Callable[[str], None] | None = None,
-                 dashboard: bool = False) -> CampaignResult:
+                 dashboard: bool = False, allow_mixed_software: bool = False
+                 ) -> CampaignResult:
     """Fly every unfinished run of ``camp`` into ``out`` (resuming what is there).
 
     Parameters
@@ -267,6 +268,10 @@ def run_campaign(camp: Campaign, out, *, workers: int | None = None,
         the dashboard's address when one is served.
     dashboard : bool
         Serve Dask's dashboard on the local cluster (:func:`local_cluster`).
+    allow_mixed_software : bool
+        Resume ``out`` even though some of its finished runs were flown by another
+        morphnav (version or commit, :func:`~morphnav.campaign.metrics.software_label`);
+        the report then lists every version and warns.
 
     Returns
     -------
@@ -275,7 +280,9 @@ def run_campaign(camp: Campaign, out, *, workers: int | None = None,
     Raises
     ------
     StoreError
-        When ``out`` holds another campaign or another live campaign runs in it.
+        When ``out`` holds another campaign or another live campaign runs in it, or (unless
+        ``allow_mixed_software``) runs are left to fly and finished ones were flown by
+        another morphnav.
     CampaignError
         When ``scheduler`` cannot be reached within :data:`CONNECT_TIMEOUT` (named).
     KeyboardInterrupt
@@ -294,6 +301,8 @@ def run_campaign(camp: Campaign, out, *, workers: int | None = None,
                 warn(msg)
         done = scan.done()
         todo = [k for k in wanted if k not in done]
+        if todo and not allow_mixed_software:
+            _refuse_mixed_software(out, scan)
         total, skipped = len(wanted), len(wanted) - len(todo)
         if progress is not None:
             progress(skipped, total, 0.0, 0)
@@ -305,6 +314,29 @@ def run_campaign(camp: Campaign, out, *, workers: int | None = None,
         return result
     finally:
         store.unlock()
+
+
+def _refuse_mixed_software(out, scan) -> None:
+    """Raise :class:`StoreError` when finished runs of ``scan`` were flown by another
+    morphnav than this one (one campaign's numbers come from one software)."""
+    from morphnav.campaign.metrics import software_label
+
+    here = software_label()
+    finished = [st not in UNFINISHED for st in scan.table["status"].to_pylist()]
+    labels = [lb for lb, f in zip(scan.table["software"].to_pylist(), finished, strict=True)
+              if f]
+    other: dict[str, int] = {}
+    for lb in labels:
+        if lb != here:
+            name = lb or "a morphnav that did not record its version"
+            other[name] = other.get(name, 0) + 1
+    if other:
+        flown = "; ".join(f"{n} by {name}" for name, n in sorted(other.items()))
+        raise StoreError([f"--out {out}: finished runs were flown by another morphnav "
+                          f"({flown}); this is {here}. Resuming would mix two versions' "
+                          "results in one campaign: use another --out directory, or "
+                          "--allow-mixed-software to add to it (its report then lists "
+                          "every version)"])
 
 
 def variant_codes(camp: Campaign) -> list[str]:
