@@ -274,3 +274,47 @@ def test_straight_flight_is_predicted_as_before():
         assert a.update(pa, vel(0.0), [("b", pb + vb * t, vb)], t) == \
             b.update(pa, vel(0.0), [("b", pb + vb * t, vb)])
     assert a.turn_rates == {"a": 0.0, "b": 0.0}
+
+
+@pytest.fixture(scope="module")
+def slow_turning_intruder():
+    """Run 431 of the intruder set: the ownship at 46.6 m/s (the set's low end) and a
+    63 m/s intruder turning 3 deg/s into a 45 deg crossing, 69 m horizontal miss."""
+    from morphnav.campaign import load_campaign
+    from morphnav.campaign.dispersions import dispersed_data
+
+    camp = load_campaign("campaigns/encounters-intruder.toml", runs=432)
+    return dispersed_data(camp, 431)[0]
+
+
+def test_the_field_alone_keeps_the_slow_ownship_in_its_envelope(slow_turning_intruder):
+    # given run 431 flown with the morphing field alone
+    rec = _fly_as(slow_turning_intruder, enabled=False)
+    # then it completes clear of the intruder (no NMAC) and below the stall angle
+    a = rec.aircraft(0)
+    assert rec.status == "completed", rec.event
+    assert not np.any(rec.safety.nmac)
+    assert np.degrees(a["alpha"].max()) < 12.0
+
+
+@pytest.mark.xfail(strict=True, reason="known limit (see the issue 12 report): when the "
+                   "climb starts (9.2 s), the field drops the intruder it resolves and "
+                   "the whole plan turns back to the track at the full rate; the slow "
+                   "ownship, 13 deg behind its moving point, banks to 69 deg and stalls "
+                   "at 2.8 g (9.9 s)")
+def test_a_resolution_climb_in_a_full_rate_turn_stays_in_the_envelope(slow_turning_intruder):
+    # when the ownship also resolves vertically
+    rec = _fly_as(slow_turning_intruder, enabled=True)
+    # then it completes, below the stall angle
+    assert rec.status == "completed", rec.event
+
+
+def _fly_as(data, enabled: bool):
+    import copy
+
+    from morphnav.simulation.closed_loop import ClosedLoop
+    from morphnav.simulation.scenario import scenario_from_dict
+
+    d = copy.deepcopy(data)
+    d["aircraft"][0]["resolution"] = {"enabled": enabled}
+    return ClosedLoop(scenario_from_dict(d)).run()
