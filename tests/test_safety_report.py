@@ -197,9 +197,14 @@ def test_safety_report_counts_are_summary_json(flown, tmp_path):
     assert re.search(r"Generated on \d{4}-\d\d-\d\d", md)
     # counts, rates and intervals per arm
     arms = {**summary["planners"], "unmitigated": summary["unmitigated"]}
+    rows = RunStore(out).read().to_pylist()
     for name, b in arms.items():
         line = next(ln for ln in md.splitlines() if ln.startswith(f"| {name} | "))
-        for ev in ("nmac", "any"):
+        # mid-air collisions counted from the rows' own flags, each one also an NMAC
+        mine = _arm(rows, VARIANT.get(name, name))
+        assert b["events"]["midair"]["count"] == sum(r["midair"] for r in mine)
+        assert all(r["nmac"] for r in mine if r["midair"])
+        for ev in ("midair", "nmac", "any"):
             r = b["events"][ev]
             assert f"{r['count']}, {r['rate']:.3g} ({r['lower_95']:.3g} – " \
                    f"{r['upper_95']:.3g})" in line, (name, ev, line)
@@ -222,6 +227,27 @@ def test_safety_report_counts_are_summary_json(flown, tmp_path):
                for c in cmds)
     for c in cmds:
         assert Path(c).is_file()
+
+
+def test_the_page_says_how_each_aircraft_avoids_and_tells_two_flights_apart(flown, tmp_path):
+    import shutil
+
+    from morphnav.campaign.safety_report import safety_markdown
+
+    # given the campaign's directory and a copy of it (the same campaign name twice)
+    _, out, _, _ = flown
+    again = tmp_path / "again"
+    shutil.copytree(out, again)
+    # when one page is written from both
+    md = safety_markdown([out, again], tmp_path / "safety.md")
+    # then the first section has the campaign's name, the second its directory too
+    heads = [ln for ln in md.splitlines() if ln.startswith("## ")]
+    assert heads == ["## ci-safety", f"## ci-safety ({again})"]
+    # and each says how run 0's aircraft avoid: the equipped ownship with the vertical
+    # resolution, the intruder (role "intruder") flying its track
+    line = ("- aircraft (run 0): ownship (avoids, coordinated, vertical resolution on); "
+            "intruder (does not avoid the others)")
+    assert md.count(line) == 2
 
 
 def test_safety_report_refuses_a_directory_that_is_no_campaign(tmp_path):

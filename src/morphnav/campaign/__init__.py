@@ -194,7 +194,7 @@ def cli_report(dir: str | Path, echo: bool = True,  # noqa: A002
     CampaignError
         (``ValueError``) its ``campaign.json`` is not a valid campaign.
     """
-    from morphnav.campaign.report import notes
+    from morphnav.campaign.report import COMPARED, notes
     from morphnav.campaign.report import write_report as write
 
     summary = write(dir, units)
@@ -204,8 +204,8 @@ def cli_report(dir: str | Path, echo: bool = True,  # noqa: A002
         ev = summary["events"]
         print(f"{summary['campaign']}: {summary['finished']}/{summary['runs']} runs; "
               + ", ".join(f"{k} {v['count']} (95 % <= {v['upper_95']:.3g})"
-                          for k, v in ev.items() if k in ("collision", "nmac", "any")
-                          and v["runs"]))
+                          for k, v in ev.items() if k in COMPARED
+                          and summary["applies"].get(k, True) and v["runs"]))
         for kind in ("clearance", "separation", "failed"):
             lst = summary["worst"][kind]
             if lst:

@@ -44,7 +44,7 @@ from morphnav.campaign.tree import scenario_to_data
 from morphnav.simulation.record import NMAC_HORIZONTAL
 
 __all__ = ["summarize", "write_report", "notes", "draw_dimensions", "draw_columns",
-           "EVENTS", "FIGURES", "PLANNER_MEASURES", "report_with_rows"]
+           "EVENTS", "COMPARED", "FIGURES", "PLANNER_MEASURES", "report_with_rows"]
 
 #: Event name -> its meaning (see the module text).
 EVENTS = {
@@ -57,6 +57,8 @@ EVENTS = {
     "error": "the run raised",
     "any": "collision, NMAC, or a run that did not complete",
 }
+#: The events given per encounter, per arm and as risk ratios (the rest: campaign-wide).
+COMPARED = ("collision", "midair", "nmac", "any")
 
 #: Figure key -> file name under ``DIR/figures``.
 FIGURES = {"clearance_hist": "min_clearance_hist.png", "clearance_cdf": "min_clearance_cdf.png",
@@ -178,14 +180,14 @@ def summarize(root: str | Path) -> tuple[dict[str, Any], Any, dict]:
                 int((m["status"][sel].astype(str) != "completed").sum()),
             "min_clearance_m": float(np.nanmin(mc)) if np.isfinite(mc).any() else None,
             "min_separation_m": float(np.nanmin(ms)) if np.isfinite(ms).any() else None,
-            "events": {k: rate_summary(ind[k][sel]) for k in ("collision", "nmac", "any")}}
+            "events": {k: rate_summary(ind[k][sel]) for k in COMPARED}}
     summary["applies"] = _applies(m)
     if camp.spec.compare_unmitigated:
         u = by_variant["unmitigated"]
         ind_u = _indicators(u)
         summary["unmitigated"] = {
             "finished": int(u["run"].size),
-            "events": {k: rate_summary(ind_u[k]) for k in ("collision", "nmac", "any")},
+            "events": {k: rate_summary(ind_u[k]) for k in COMPARED},
             "min_clearance_m": distribution_summary(_f(u["min_clearance_m"]), n_boot=nb,
                                                     rng=rng),
             "min_separation_m": distribution_summary(_f(u["min_separation_m"]),
@@ -196,7 +198,7 @@ def summarize(root: str | Path) -> tuple[dict[str, Any], Any, dict]:
         jm = np.array([pos_m[r] for r in both], dtype=int)
         ju = np.array([pos_u[r] for r in both], dtype=int)
         summary["risk_ratio"] = {k: risk_ratio(ind[k][jm], ind_u[k][ju])
-                                 for k in ("collision", "nmac", "any")} if both.size else {}
+                                 for k in COMPARED} if both.size else {}
     if camp.spec.planners:
         summary["planners"] = _planners(camp, by_variant, ind, nb, rng)
     summary["worst"] = _worst(m, camp.spec.worst)
@@ -345,7 +347,7 @@ def _planners(camp, by_variant: dict, ind_m: dict, nb: int, rng) -> dict[str, An
         ind = {k: v[sel] for k, v in ind_full.items()}
         entry: dict[str, Any] = {
             "finished": int(full["run"].size), "runs_compared": int(sel.sum()),
-            "events": {k: rate_summary(ind[k]) for k in ("collision", "nmac", "any")},
+            "events": {k: rate_summary(ind[k]) for k in COMPARED},
             "off_track_threshold_m": ON_TRACK_TOLERANCE}
         for key in PLANNER_MEASURES:
             entry[key] = distribution_summary(_f(c[key]), n_boot=nb, rng=rng)
@@ -357,7 +359,7 @@ def _planners(camp, by_variant: dict, ind_m: dict, nb: int, rng) -> dict[str, An
             jc = np.array([pos_c[r] for r in both], dtype=int)
             ju = np.array([pos_u[r] for r in both], dtype=int)
             entry["risk_ratio"] = {k: risk_ratio(ind[k][jc], ind_u[k][ju])
-                                   for k in ("collision", "nmac", "any")} if both.size else {}
+                                   for k in COMPARED} if both.size else {}
         if p != "morphing":  # morphing's are the campaign's own (summary["worst"])
             entry["worst"] = _worst(full, camp.spec.worst)
         out[p] = entry
@@ -514,7 +516,7 @@ def _html(summary: dict, figures: dict[str, str], root: Path, u) -> str:
                "method": str(v.get("method")), "meaning": v["meaning"]}
               for k, v in summary["events"].items() if applies.get(k, True)]
     hidden = [k for k in summary["events"] if not applies.get(k, True)]
-    enc_cols = [c for c in ("collision", "nmac") if applies[c]]
+    enc_cols = [c for c in COMPARED if c != "any" and applies[c]]
     encounters = []
     for name, d in summary["per_encounter"].items():
         row = {"name": name, "runs": d["runs"], "not_completed": d["not_completed"],
@@ -576,7 +578,7 @@ def _planner_tables(summary: dict, u, num) -> dict[str, Any]:
     the per-run measures (quantiles), one row per planner, in the units ``u``."""
     applies = summary["applies"]
     blocks = summary["planners"]
-    ev_cols = [k for k in ("collision", "nmac", "any") if applies.get(k, True)]
+    ev_cols = [k for k in COMPARED if applies.get(k, True)]
     threshold = next(iter(blocks.values())).get("off_track_threshold_m")
     measures = []
     for key, (meaning, dim) in PLANNER_MEASURES.items():

@@ -5,13 +5,15 @@ directory (an encounter set), the campaign's report (:func:`morphnav.campaign.re
 report_with_rows`: ``summary.json``, the worst runs' scenario files, ...) and then one
 section of the page from it:
 
-- what was flown: the campaign's name, description, seed, runs asked and finished, the
-  encounters, the planners, whether the encounters were drawn at CPA;
+- what was flown: the campaign's name (with its directory when an earlier section has
+  the same name), description, seed, runs asked and finished, the encounters, how each
+  aircraft of run 0 treats the others, the planners, whether the encounters were drawn
+  at CPA;
 - per arm (each planner of ``planners``, or the campaign's planner, and avoidance off with
   ``compare_unmitigated``): the counts, rates and exact (Clopper-Pearson) 95 % intervals of
-  collision, NMAC and "any" (the events that apply); with ``planners`` they are over the
-  runs every planner finished (``summary.json``'s ``planners`` block), otherwise over every
-  finished run (``events``, ``unmitigated``);
+  collision, mid-air, NMAC and "any" (the events that apply); with ``planners`` they are
+  over the runs every planner finished (``summary.json``'s ``planners`` block), otherwise
+  over every finished run (``events``, ``unmitigated``);
 - the risk ratio of each avoiding arm against avoidance off, same encounters, with its
   interval and method (:func:`morphnav.campaign.statistics.risk_ratio`);
 - the minimum separation (or clearance) quantiles per arm and, with ``planners``, the
@@ -43,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from morphnav.campaign.report import COMPARED
 from morphnav.campaign.store import planner_variant
 from morphnav.simulation.record import NMAC_HORIZONTAL
 
@@ -193,7 +196,7 @@ def _figures(summary: dict, camp, rows: dict, arms: list, img_dir: Path, stem: s
 
 
 def _events_table(arms: list, applies: dict) -> list[str]:
-    cols = [k for k in ("collision", "nmac", "any") if applies.get(k, True)]
+    cols = [k for k in COMPARED if applies.get(k, True)]
     head = "| arm | runs | " + " | ".join(f"{k}: count, rate (95 % interval)" for k in cols)
     lines = [head + " |", "|---|---:|" + "---|" * len(cols)]
     for a in arms:
@@ -207,7 +210,7 @@ def _events_table(arms: list, applies: dict) -> list[str]:
 
 
 def _rr_table(arms: list, applies: dict) -> list[str]:
-    cols = [k for k in ("collision", "nmac", "any") if applies.get(k, True)]
+    cols = [k for k in COMPARED if applies.get(k, True)]
     lines = ["| arm | event | events avoiding | events unmitigated | risk ratio | 95 % "
              "interval | method |", "|---|---|---:|---:|---:|---|---|"]
     n = 0
@@ -290,11 +293,32 @@ def _worst_table(arm: dict, kind: str, u, n: int) -> list[str]:
     return lines
 
 
+def _roles(camp) -> str | None:
+    """How each aircraft of the campaign's run 0 treats the others (its scenario as
+    flown), or None for one aircraft."""
+    from morphnav.campaign.dispersions import dispersed_scenario
+
+    sc = dispersed_scenario(camp, 0)[0]
+    if len(sc.aircraft) < 2:
+        return None
+    out = []
+    for a in sc.aircraft:
+        if not a.mutual_avoidance:
+            what = "does not avoid the others"
+        elif not a.coordinated:
+            what = "avoids, uncoordinated"
+        else:
+            on = a.resolution.enabled
+            what = f"avoids, coordinated, vertical resolution {'on' if on else 'off'}"
+        out.append(f"{a.name} ({what})")
+    return "; ".join(out)
+
+
 def _section(summary: dict, camp, root: Path, arms: list, figures: dict, page_dir: Path,
-             u, n_worst: int) -> list[str]:
+             u, n_worst: int, title: str | None = None) -> list[str]:
     applies = summary["applies"]
     s = summary
-    lines = [f"## {s['campaign']}", ""]
+    lines = [f"## {title or s['campaign']}", ""]
     if s.get("description"):
         lines += [s["description"], ""]
     planners = ", ".join(s["planners"]) if s.get("planners") else "the scenario's"
@@ -306,6 +330,7 @@ def _section(summary: dict, camp, root: Path, arms: list, figures: dict, page_di
         f"directory `{root}`",
         f"- encounters: {', '.join(s['encounters'])}; "
         f"{drawn}",
+        *([f"- aircraft (run 0): {roles}"] if (roles := _roles(camp)) else []),
         f"- planners: {planners}; avoidance off flown too: "
         f"{'yes' if 'unmitigated' in s else 'no'}",
         f"- flown with: {', '.join(s.get('software') or []) or 'not recorded (older runs)'}",
@@ -418,8 +443,9 @@ def safety_markdown(dirs: Sequence[str | Path], out: str | Path, *,
              f"{sw['version'] or 'unknown version'}, commit {sw['commit'] or 'unknown'}); do "
              "not edit by hand.", "",
              "Events: NMAC = two aircraft under 500 ft horizontally and 100 ft vertically "
-             "at once; collision = inside an obstacle's surface; any = collision, NMAC or a "
-             "run that did not complete. Rates carry exact (Clopper-Pearson) 95 % "
+             "at once; collision = inside an obstacle's surface; midair = two aircraft "
+             "closer than the sum of their radii (the run ends there); any = collision, "
+             "NMAC or a run that did not complete. Rates carry exact (Clopper-Pearson) 95 % "
              "intervals; risk ratios (avoiding / avoidance off, the same encounters) the "
              "Katz log interval, or the conditional exact upper bound when nothing happened "
              "with avoidance on (morphnav.campaign.statistics). Every number is the "
@@ -429,12 +455,15 @@ def safety_markdown(dirs: Sequence[str | Path], out: str | Path, *,
         root = Path(d)
         summary, camp, rows = report_with_rows(root, units)
         stem = _slug(summary["campaign"])
+        title = None
+        if stem in stems:  # the same campaign flown again differently (--set): say where
+            title = f"{summary['campaign']} ({root})"
         while stem in stems:
             stem += "-2"
         stems.add(stem)
         arms = _arms(summary, camp)
         figures = _figures(summary, camp, rows, arms, img_dir, stem, u)
-        lines += _section(summary, camp, root, arms, figures, page_dir, u, n_worst)
+        lines += _section(summary, camp, root, arms, figures, page_dir, u, n_worst, title)
     return "\n".join(lines).rstrip() + "\n"
 
 
