@@ -21,9 +21,17 @@ wall time of ``ClosedLoop.run()`` (controllers kept, as campaign workers keep th
 the run's own split (``timing_s``: planner, NMPC, plant) and its CPU time
 (``encounter_cpu_s``). The same encounter is flown with the two-call NMPC step
 (``rti_impl="conic"``, the path before the one-call step) in the same session, run for run
-alternating with the default, for a baseline (``encounter_wall_s_conic``); the wall time
-measured before this work (at 448ecdd, quiet machine: 1.24 s, NMPC 0.50 s, plant 0.19 s,
-planner 0.53 s) is printed as a fixed reference. Target: 0.35 s.
+alternating with the default, for a baseline (``encounter_wall_s_conic``).
+
+The code before this work is measured in the same session too (``--before REV``, default
+448ecdd, the commit the issue was filed at): checked out in a temporary git worktree and
+flown in a subprocess (same encounter, warm-up, ``--repeat`` runs, ``ClosedLoop.run()``
+wall), twice, before and after the runs of today's code; ``encounter_wall_s_before`` is
+the median of its runs and ``speedup_vs_before`` today's code against it. The wall time
+measured at 448ecdd on 2026-12-15 (1.24 s) is printed for reference only: this machine's
+speed changes from day to day (the same code and command measured 0.857 s and 0.492 s on
+two days), so only a baseline of the same session is a ratio. ``--before none`` skips it
+(no git checkout at hand). Target: 3x (0.35 s wall when the issue was filed).
 """
 
 from __future__ import annotations
@@ -32,6 +40,7 @@ import argparse
 import json
 import os
 import resource
+import statistics
 import sys
 import tempfile
 from pathlib import Path
@@ -137,6 +146,54 @@ def encounter_walls(repeat: int, impls=("fused", "conic")) -> dict:
                    "status": g["status"]} for impl, g in got.items()}
 
 
+#: The subprocess of :func:`before_walls`: the head-on encounter in the checkout it runs in.
+_BEFORE_SCRIPT = """
+import json, sys, time
+from pathlib import Path
+from morphnav.campaign.spec import load_campaign
+from morphnav.simulation.closed_loop import ClosedLoop
+sc = load_campaign(Path("campaigns/head-on-crossing.toml"), runs=1).encounters[0].scenario
+ClosedLoop(sc).run()
+walls = []
+for _ in range(int(sys.argv[1])):
+    loop = ClosedLoop(sc)
+    t0 = time.perf_counter()
+    rec = loop.run()
+    walls.append(time.perf_counter() - t0)
+print(json.dumps({"walls": walls, "status": rec.status}))
+"""
+
+
+def before_walls(rev: str, repeat: int) -> dict:
+    """The head-on encounter flown by the code at git revision ``rev``: ``{"walls": [s,
+    ...], "status": ...}`` (``ClosedLoop.run()`` wall of ``repeat`` runs after a warm-up),
+    in a temporary worktree and a subprocess with one BLAS thread.
+
+    Raises
+    ------
+    RuntimeError
+        When ``rev`` cannot be checked out or its run fails (its output is named).
+    """
+    import subprocess
+
+    with tempfile.TemporaryDirectory(prefix="morphnav-before-") as tmp:
+        tree = Path(tmp) / "tree"
+        add = subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach",
+                              str(tree), rev], capture_output=True, text=True)
+        if add.returncode != 0:
+            raise RuntimeError(f"--before {rev}: cannot check it out: {add.stderr.strip()}")
+        try:
+            env = {**os.environ, "PYTHONPATH": str(tree / "src"), "OPENBLAS_NUM_THREADS": "1"}
+            run = subprocess.run([sys.executable, "-c", _BEFORE_SCRIPT, str(repeat)],
+                                 cwd=tree, env=env, capture_output=True, text=True)
+            if run.returncode != 0:
+                raise RuntimeError(f"--before {rev}: its run failed:\n{run.stderr[-2000:]}")
+            return json.loads(run.stdout.strip().splitlines()[-1])
+        finally:
+            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
+                            str(tree)], capture_output=True)
+
+
 def encounters(args) -> dict:
     """The ``--encounters`` measurement (see the module docstring)."""
     from morphnav.campaign import load_campaign
@@ -146,8 +203,14 @@ def encounters(args) -> dict:
     with tempfile.TemporaryDirectory(prefix="morphnav-bench-") as tmp:
         one = measure(camp, 1, Path(tmp) / "w1")
         two = measure(camp, 2, Path(tmp) / "w2")
+    before: list[float] = []
+    if args.before != "none":
+        before += before_walls(args.before, args.repeat)["walls"]
     walls = encounter_walls(args.repeat)
+    if args.before != "none":
+        before += before_walls(args.before, args.repeat)["walls"]
     new, old = walls["fused"], walls["conic"]
+    b_wall = float(statistics.median(before)) if before else None
     return {
         "campaign": camp.name, "runs": args.runs, "cores": os.cpu_count(),
         "encounters_per_min_1": one["runs_per_min"], "encounters_per_min_2": two["runs_per_min"],
@@ -156,12 +219,16 @@ def encounters(args) -> dict:
         "encounter_cpu_s": new["cpu_s"], "encounter_status": new["status"],
         "encounter_wall_s_conic": old["wall_s"], "timing_s_conic": old["timing_s"],
         "encounter_cpu_s_conic": old["cpu_s"],
-        "before_448ecdd": BEFORE, "target_wall_s": TARGET_WALL_S,
+        "before_rev": None if args.before == "none" else args.before,
+        "encounter_wall_s_before": b_wall,
+        "speedup_vs_before": b_wall / new["wall_s"] if b_wall else None,
+        "before_448ecdd_2026_12_15": BEFORE, "target_wall_s": TARGET_WALL_S,
+        "target_speedup": 3.0,
     }
 
 
 def _print_encounters(out: dict) -> None:
-    t, tc, b = out["timing_s"], out["timing_s_conic"], out["before_448ecdd"]
+    t, tc, b = out["timing_s"], out["timing_s_conic"], out["before_448ecdd_2026_12_15"]
     print(f"{out['campaign']} (20 s, no twins), {out['runs']} runs, {out['cores']} cores")
     print(f"  1 worker : {out['encounters_per_min_1']:7.1f} encounters/min")
     print(f"  2 workers: {out['encounters_per_min_2']:7.1f} encounters/min; summaries "
@@ -174,9 +241,13 @@ def _print_encounters(out: dict) -> None:
           f"{tc['planner']:.3f}, NMPC {tc['nmpc']:.3f}, plant {tc['plant']:.3f}; CPU "
           f"{out['encounter_cpu_s_conic']:.3f} s)  [baseline of the NMPC step, same session, "
           "runs alternating]")
-    print(f"  before (448ecdd)    : {b['encounter_wall_s']:.2f} s  (planner {b['planner']:.2f}, "
-          f"NMPC {b['nmpc']:.2f}, plant {b['plant']:.2f})  [measured 2026-12-15, quiet "
-          "machine, not this session]")
+    if out["encounter_wall_s_before"] is not None:
+        print(f"  before ({out['before_rev']}): {out['encounter_wall_s_before']:.3f} s  "
+              f"[same session]  speedup {out['speedup_vs_before']:.2f}x (target "
+              f"{out['target_speedup']:.0f}x)")
+    print(f"  448ecdd on 2026-12-15: {b['encounter_wall_s']:.2f} s  (planner "
+          f"{b['planner']:.2f}, NMPC {b['nmpc']:.2f}, plant {b['plant']:.2f})  [another day: "
+          "a reference, not a ratio]")
 
 
 def main(argv=None) -> int:
@@ -189,6 +260,9 @@ def main(argv=None) -> int:
                     help="two-aircraft encounter throughput (issue 12) instead")
     ap.add_argument("--repeat", type=int, default=5,
                     help="--encounters: in-process runs of the head-on encounter")
+    ap.add_argument("--before", default="448ecdd",
+                    help="--encounters: git revision measured in the same session as the "
+                    "baseline ('none': skip)")
     args = ap.parse_args(argv)
     os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
     if args.encounters:
