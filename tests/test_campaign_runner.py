@@ -217,12 +217,12 @@ def test_a_campaign_flown_by_another_morphnav_is_not_resumed_silently(two_worker
         t = pq.read_table(path)
         col = t.schema.get_field_index("software")
         pq.write_table(t.set_column(col, "software", [[other]]), path)
-    # when it is resumed with more runs to fly, then it is refused, naming both versions,
-    # and nothing is flown
+    # when it is resumed with more runs to fly, then it is refused, naming both versions
+    # (the workers' own label: what they would record), and nothing is flown
     with pytest.raises(StoreError) as err:
         cli_run(campaign_file, out, runs=9, workers=1, progress=False)
     (msg,) = err.value.problems
-    assert f"2 by {other}" in msg and f"this is {software_label()}" in msg
+    assert f"2 by {other}" in msg and f"the workers run {software_label()}" in msg
     assert "--allow-mixed-software" in msg
     assert len(list((out / "runs").glob("run-*.parquet"))) == 8
     # and a finished campaign (nothing to fly) is reported, its summary listing both
@@ -236,3 +236,17 @@ def test_a_campaign_flown_by_another_morphnav_is_not_resumed_silently(two_worker
                       allow_mixed_software=True)
     assert summary["run"]["flown"] == 1 and summary["finished"] == 9
     assert RunStore(out).read().to_pylist()[8]["software"] == software_label()
+
+
+def test_workers_running_different_morphnavs_are_refused_before_anything_flies(tmp_path):
+    from morphnav.campaign.runner import _refuse_mixed_software
+    from morphnav.campaign.store import SCHEMA, Scan
+
+    # given an empty campaign directory, and workers reporting two versions
+    labels = {"morphnav 0.1.0 (aaa)", "morphnav 0.1.0 (bbb)"}
+    # then it is refused, naming both; one version (or none yet) passes
+    with pytest.raises(StoreError) as err:
+        _refuse_mixed_software(tmp_path, Scan(SCHEMA.empty_table()), labels)
+    assert "(aaa)" in err.value.problems[0] and "(bbb)" in err.value.problems[0]
+    _refuse_mixed_software(tmp_path, Scan(SCHEMA.empty_table()), {"morphnav 0.1.0 (aaa)"})
+    _refuse_mixed_software(tmp_path, Scan(SCHEMA.empty_table()), set())

@@ -269,9 +269,10 @@ def run_campaign(camp: Campaign, out, *, workers: int | None = None,
     dashboard : bool
         Serve Dask's dashboard on the local cluster (:func:`local_cluster`).
     allow_mixed_software : bool
-        Resume ``out`` even though some of its finished runs were flown by another
-        morphnav (version or commit, :func:`~morphnav.campaign.metrics.software_label`);
-        the report then lists every version and warns.
+        Fly even though the workers run another morphnav (version or commit,
+        :func:`~morphnav.campaign.metrics.software_label`, asked of each worker before
+        anything flies) than the one that flew the finished runs of ``out``, or run
+        different ones among themselves; the report then lists every version and warns.
 
     Returns
     -------
@@ -281,8 +282,8 @@ def run_campaign(camp: Campaign, out, *, workers: int | None = None,
     ------
     StoreError
         When ``out`` holds another campaign or another live campaign runs in it, or (unless
-        ``allow_mixed_software``) runs are left to fly and finished ones were flown by
-        another morphnav.
+        ``allow_mixed_software``) runs are left to fly and the workers run another
+        morphnav than the finished runs' or several.
     CampaignError
         When ``scheduler`` cannot be reached within :data:`CONNECT_TIMEOUT` (named).
     KeyboardInterrupt
@@ -301,41 +302,63 @@ def run_campaign(camp: Campaign, out, *, workers: int | None = None,
                 warn(msg)
         done = scan.done()
         todo = [k for k in wanted if k not in done]
-        if todo and not allow_mixed_software:
-            _refuse_mixed_software(out, scan)
         total, skipped = len(wanted), len(wanted) - len(todo)
         if progress is not None:
             progress(skipped, total, 0.0, 0)
         if not todo:
             return CampaignResult(total, skipped, 0, 0.0, 0.0, {}, 0, 0, corrupt)
+        check = None if allow_mixed_software else (lambda labels: _refuse_mixed_software(
+            out, scan, labels))
         result = _fly(camp, store, todo, total, skipped, workers, scheduler, progress,
-                      client, dashboard, warn)
+                      client, dashboard, warn, check)
         result.corrupt = corrupt
         return result
     finally:
         store.unlock()
 
 
-def _refuse_mixed_software(out, scan) -> None:
-    """Raise :class:`StoreError` when finished runs of ``scan`` were flown by another
-    morphnav than this one (one campaign's numbers come from one software)."""
-    from morphnav.campaign.metrics import software_label
+def _close(own_client: bool, client, cluster) -> None:
+    """Close the client and cluster ``_fly`` started (never the caller's)."""
+    if not own_client:
+        return
+    try:
+        client.close(timeout=10)
+    except Exception:  # noqa: S110 - closing a broken client must not hide errors
+        pass
+    if cluster is not None:
+        try:
+            cluster.close(timeout=10)
+        except Exception:  # noqa: S110
+            pass
 
-    here = software_label()
+
+def _refuse_mixed_software(out, scan, labels: set[str]) -> None:
+    """Raise :class:`StoreError` when the workers about to fly (their
+    :func:`~morphnav.campaign.metrics.software_label`, ``labels``) run more than one
+    morphnav, or finished runs of ``scan`` were flown by another one (one campaign's
+    numbers come from one software). No workers yet: nothing to compare."""
+    if len(labels) > 1:
+        raise StoreError([f"the workers run different morphnav versions "
+                          f"({'; '.join(sorted(labels))}): one campaign's runs would mix "
+                          "them; install one version everywhere, or "
+                          "--allow-mixed-software"])
+    if not labels:
+        return
+    (here,) = labels
     finished = [st not in UNFINISHED for st in scan.table["status"].to_pylist()]
-    labels = [lb for lb, f in zip(scan.table["software"].to_pylist(), finished, strict=True)
+    stored = [lb for lb, f in zip(scan.table["software"].to_pylist(), finished, strict=True)
               if f]
     other: dict[str, int] = {}
-    for lb in labels:
+    for lb in stored:
         if lb != here:
             name = lb or "a morphnav that did not record its version"
             other[name] = other.get(name, 0) + 1
     if other:
         flown = "; ".join(f"{n} by {name}" for name, n in sorted(other.items()))
         raise StoreError([f"--out {out}: finished runs were flown by another morphnav "
-                          f"({flown}); this is {here}. Resuming would mix two versions' "
-                          "results in one campaign: use another --out directory, or "
-                          "--allow-mixed-software to add to it (its report then lists "
+                          f"({flown}); the workers run {here}. Resuming would mix two "
+                          "versions' results in one campaign: use another --out directory, "
+                          "or --allow-mixed-software to add to it (its report then lists "
                           "every version)"])
 
 
@@ -364,7 +387,7 @@ def _task_data(camp: Campaign, i: int, v: str) -> tuple[dict, dict]:
 
 
 def _fly(camp, store, todo, total, skipped, workers, scheduler, progress, client,
-         dashboard=False, warn=None):
+         dashboard=False, warn=None, check=None):
     from dask.distributed import Client, as_completed
     from distributed.scheduler import KilledWorker
 
@@ -383,6 +406,14 @@ def _fly(camp, store, todo, total, skipped, workers, scheduler, progress, client
                 warn(f"Dask dashboard: {cluster.dashboard_link}")
     futures = {}
     rss: dict[str, float] = {}
+    if check is not None:  # before anything flies: what the workers would record
+        from morphnav.campaign.metrics import software_label
+
+        try:
+            check(set(client.run(software_label).values()))
+        except BaseException:
+            _close(own_client, client, cluster)
+            raise
     events = flown = lost = 0
     try:
         nthreads = sum(w.get("nthreads", 1) for w in
@@ -434,15 +465,6 @@ def _fly(camp, store, todo, total, skipped, workers, scheduler, progress, client
             f.cancel()
         raise
     finally:
-        if own_client:
-            try:
-                client.close(timeout=10)
-            except Exception:  # noqa: S110 - closing a broken client must not hide errors
-                pass
-            if cluster is not None:
-                try:
-                    cluster.close(timeout=10)
-                except Exception:  # noqa: S110
-                    pass
+        _close(own_client, client, cluster)
     return CampaignResult(total, skipped, flown, wall, flown / wall * 60 if wall > 0 else 0.0,
                           rss, events, lost)
