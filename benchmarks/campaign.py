@@ -115,7 +115,9 @@ def encounter_walls(repeat: int, impls=("fused", "conic")) -> dict:
     ``ClosedLoop.run()`` over ``repeat`` runs after one warm-up each, the medians of its
     ``timing_s`` parts (s) and of the run's CPU time (s, ``process_time``: less sensitive
     to other processes on a shared machine). The implementations alternate run by run, so
-    that a change of load hits them alike."""
+    that a change of load hits them alike. For the one-call step, ``timing_s`` also has
+    ``compiled_nmpc``: the time inside its compiled call (QP data, hpipm, outputs), s,
+    summed over the run; the rest of ``nmpc`` is the Python around it."""
     import time
 
     import numpy as np
@@ -128,11 +130,26 @@ def encounter_walls(repeat: int, impls=("fused", "conic")) -> dict:
     factories = {impl: _controllers(impl) for impl in impls}
     for f in factories.values():
         ClosedLoop(sc, controller_factory=f).run()  # warm-up
-    got = {impl: {"wall": [], "cpu": [], "planner": [], "nmpc": [], "plant": []}
-           for impl in impls}
+    parts = ("planner", "nmpc", "plant", "compiled_nmpc")
+    got = {impl: {"wall": [], "cpu": [], **{k: [] for k in parts}} for impl in impls}
+    inside = [0.0]  # s in the one-call step's compiled call, this run
+
+    def timed(ev):
+        def call():
+            t0 = time.perf_counter()
+            ev()
+            inside[0] += time.perf_counter() - t0
+        call.timed = True
+        return call
+
     for _ in range(repeat):
         for impl, f in factories.items():
             loop = ClosedLoop(sc, controller_factory=f)
+            for c in loop.craft:  # the kept controllers: wrapped once
+                step = getattr(c.controller.backend, "_step", None)
+                if step is not None and not getattr(step._eval, "timed", False):
+                    step._eval = timed(step._eval)
+            inside[0] = 0.0
             c0 = time.process_time()
             rec = loop.run()
             g = got[impl]
@@ -140,9 +157,11 @@ def encounter_walls(repeat: int, impls=("fused", "conic")) -> dict:
             g["wall"].append(rec.timing["total"])
             for k in ("planner", "nmpc", "plant"):
                 g[k].append(rec.timing[k])
+            g["compiled_nmpc"].append(inside[0])
             g["status"] = rec.status
     return {impl: {"wall_s": float(np.median(g["wall"])), "cpu_s": float(np.median(g["cpu"])),
-                   "timing_s": {k: float(np.median(g[k])) for k in ("planner", "nmpc", "plant")},
+                   "timing_s": {k: float(np.median(g[k])) for k in parts
+                                if k != "compiled_nmpc" or any(g[k])},
                    "status": g["status"]} for impl, g in got.items()}
 
 
@@ -235,8 +254,9 @@ def _print_encounters(out: dict) -> None:
           f"identical: {out['identical_summaries']}")
     print("head-on encounter (2 aircraft, 20 s), ClosedLoop.run() wall, median:")
     print(f"  now                 : {out['encounter_wall_s']:.3f} s  (planner {t['planner']:.3f}"
-          f", NMPC {t['nmpc']:.3f}, plant {t['plant']:.3f}; CPU {out['encounter_cpu_s']:.3f} s)"
-          f"  target {out['target_wall_s']} s")
+          f", NMPC {t['nmpc']:.3f} of which compiled {t['compiled_nmpc']:.3f}, plant "
+          f"{t['plant']:.3f}; CPU {out['encounter_cpu_s']:.3f} s)  target "
+          f"{out['target_wall_s']} s")
     print(f"  two-call NMPC, now  : {out['encounter_wall_s_conic']:.3f} s  (planner "
           f"{tc['planner']:.3f}, NMPC {tc['nmpc']:.3f}, plant {tc['plant']:.3f}; CPU "
           f"{out['encounter_cpu_s_conic']:.3f} s)  [baseline of the NMPC step, same session, "

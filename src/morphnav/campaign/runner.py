@@ -28,6 +28,7 @@ import os
 import socket
 import time
 import traceback
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
@@ -317,21 +318,6 @@ def run_campaign(camp: Campaign, out, *, workers: int | None = None,
         store.unlock()
 
 
-def _close(own_client: bool, client, cluster) -> None:
-    """Close the client and cluster ``_fly`` started (never the caller's)."""
-    if not own_client:
-        return
-    try:
-        client.close(timeout=10)
-    except Exception:  # noqa: S110 - closing a broken client must not hide errors
-        pass
-    if cluster is not None:
-        try:
-            cluster.close(timeout=10)
-        except Exception:  # noqa: S110
-            pass
-
-
 def _refuse_mixed_software(out, scan, labels: set[str]) -> None:
     """Raise :class:`StoreError` when the workers about to fly (their
     :func:`~morphnav.campaign.metrics.software_label`, ``labels``) run more than one
@@ -345,14 +331,10 @@ def _refuse_mixed_software(out, scan, labels: set[str]) -> None:
     if not labels:
         return
     (here,) = labels
-    finished = [st not in UNFINISHED for st in scan.table["status"].to_pylist()]
-    stored = [lb for lb, f in zip(scan.table["software"].to_pylist(), finished, strict=True)
-              if f]
-    other: dict[str, int] = {}
-    for lb in stored:
-        if lb != here:
-            name = lb or "a morphnav that did not record its version"
-            other[name] = other.get(name, 0) + 1
+    other = Counter(lb or "a morphnav that did not record its version"
+                    for lb, st in zip(scan.table["software"].to_pylist(),
+                                      scan.table["status"].to_pylist(), strict=True)
+                    if st not in UNFINISHED and lb != here)
     if other:
         flown = "; ".join(f"{n} by {name}" for name, n in sorted(other.items()))
         raise StoreError([f"--out {out}: finished runs were flown by another morphnav "
@@ -406,16 +388,12 @@ def _fly(camp, store, todo, total, skipped, workers, scheduler, progress, client
                 warn(f"Dask dashboard: {cluster.dashboard_link}")
     futures = {}
     rss: dict[str, float] = {}
-    if check is not None:  # before anything flies: what the workers would record
-        from morphnav.campaign.metrics import software_label
-
-        try:
-            check(set(client.run(software_label).values()))
-        except BaseException:
-            _close(own_client, client, cluster)
-            raise
     events = flown = lost = 0
     try:
+        if check is not None:  # before anything flies: what the workers would record
+            from morphnav.campaign.metrics import software_label
+
+            check(set(client.run(software_label).values()))
         nthreads = sum(w.get("nthreads", 1) for w in
                        client.scheduler_info().get("workers", {}).values()) or 1
         window = max(2 * nthreads, 4)
@@ -465,6 +443,15 @@ def _fly(camp, store, todo, total, skipped, workers, scheduler, progress, client
             f.cancel()
         raise
     finally:
-        _close(own_client, client, cluster)
+        if own_client:
+            try:
+                client.close(timeout=10)
+            except Exception:  # noqa: S110 - closing a broken client must not hide errors
+                pass
+            if cluster is not None:
+                try:
+                    cluster.close(timeout=10)
+                except Exception:  # noqa: S110
+                    pass
     return CampaignResult(total, skipped, flown, wall, flown / wall * 60 if wall > 0 else 0.0,
                           rss, events, lost)
